@@ -1,0 +1,237 @@
+"""Arenas: rectangular floors with walls, grey floor zones, lights and object sources.
+
+Coordinates: the arena's lower-left corner is the origin, x runs along the width, y along the
+height, z up; metres. A layout is plain data (``ArenaLayout``); ``build_arena`` turns it into a
+``mujoco.MjSpec`` to which robots and objects are then attached. Presets reproduce the studies'
+arenas (``PRESETS``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+#: Collision bits shared by every model: 1 floor, 2 bodies (robots, walls, objects).
+FLOOR_BIT = 1
+BODY_BIT = 2
+
+
+@dataclass(frozen=True)
+class Zone:
+    """A rectangle of the floor with a grey level (0 black ... 1 white)."""
+
+    name: str
+    rect: tuple[float, float, float, float]  # x0, y0, x1, y1
+    grey: float
+
+    def contains(self, xy: np.ndarray, margin: float = 0.0) -> np.ndarray:
+        """Whether points (n, 2) lie inside the zone shrunk by ``margin``; shape (n,)."""
+        x0, y0, x1, y1 = self.rect
+        return (
+            (xy[..., 0] >= x0 + margin)
+            & (xy[..., 0] <= x1 - margin)
+            & (xy[..., 1] >= y0 + margin)
+            & (xy[..., 1] <= y1 - margin)
+        )
+
+
+@dataclass(frozen=True)
+class Light:
+    pos: tuple[float, float, float]
+    intensity: float = 1.0
+
+
+@dataclass(frozen=True)
+class Source:
+    """Objects placed around ``pos``: one at the centre, the rest on a ring of ``spacing``."""
+
+    name: str
+    pos: tuple[float, float]
+    count: int = 5
+    spacing: float = 0.17
+    object: str = "footbot_object"
+
+    def object_positions(self) -> np.ndarray:
+        """(count, 2) positions of the source's objects, metres."""
+        pts = [self.pos]
+        ring = self.count - 1
+        for i in range(ring):
+            a = 2 * np.pi * i / max(ring, 1)
+            pts.append((self.pos[0] + self.spacing * np.cos(a), self.pos[1] + self.spacing * np.sin(a)))
+        return np.asarray(pts[: self.count], dtype=float)
+
+
+@dataclass(frozen=True)
+class ArenaLayout:
+    """Everything an arena is made of. ``floor_grey`` is the level outside every zone."""
+
+    size: tuple[float, float]
+    zones: tuple[Zone, ...] = ()
+    lights: tuple[Light, ...] = ()
+    sources: tuple[Source, ...] = ()
+    floor_grey: float = 1.0
+    wall_height: float = 0.2
+    wall_thickness: float = 0.05
+    params: dict = field(default_factory=dict)  # the preset's own numbers, for scenarios and reports
+
+    def __post_init__(self) -> None:
+        w, h = self.size
+        if not (w > 0 and h > 0):
+            raise ValueError(f"arena.size = {list(self.size)}: both sides must be > 0 m")
+        for z in self.zones:
+            x0, y0, x1, y1 = z.rect
+            if not (0 <= x0 < x1 <= w and 0 <= y0 < y1 <= h):
+                raise ValueError(
+                    f"arena zone {z.name!r}: rect = {list(z.rect)} must satisfy 0 <= x0 < x1 <= {w} "
+                    f"and 0 <= y0 < y1 <= {h} (inside the {w} x {h} m arena)"
+                )
+            if not 0.0 <= z.grey <= 1.0:
+                raise ValueError(f"arena zone {z.name!r}: grey = {z.grey} must be in [0, 1]")
+        for s in self.sources:
+            pts = s.object_positions()
+            if np.any(pts < 0) or np.any(pts[:, 0] > w) or np.any(pts[:, 1] > h):
+                raise ValueError(f"arena source {s.name!r} at {list(s.pos)}: its objects fall outside the arena")
+        names = [z.name for z in self.zones]
+        if len(set(names)) != len(names):
+            raise ValueError(f"arena zones have duplicate names: {names}")
+
+    def zone(self, name: str) -> Zone:
+        for z in self.zones:
+            if z.name == name:
+                return z
+        if name == "arena":
+            return Zone("arena", (0.0, 0.0, *self.size), self.floor_grey)
+        raise KeyError(f"no zone named {name!r}; zones: {', '.join(['arena'] + [z.name for z in self.zones])}")
+
+    def grey_at(self, xy: np.ndarray) -> np.ndarray:
+        """Grey level of the floor at points (..., 2): the last zone containing a point wins."""
+        grey = np.full(xy.shape[:-1], self.floor_grey)
+        for z in self.zones:
+            grey = np.where(z.contains(xy), z.grey, grey)
+        return grey
+
+
+def build_arena(layout: ArenaLayout) -> mujoco.MjSpec:
+    """The arena as an MjSpec: floor, zones (visual), walls (collision), lights."""
+    w, h = layout.size
+    spec = mujoco.MjSpec()
+    spec.modelname = "arena"
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
+    spec.visual.headlight.diffuse = [0.55, 0.55, 0.55]
+    spec.visual.global_.offwidth = 1920
+    spec.visual.global_.offheight = 1920
+    wb = spec.worldbody
+    g = layout.floor_grey
+    wb.add_geom(
+        name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[w / 2 + 1, h / 2 + 1, 0.05],
+        pos=[w / 2, h / 2, 0], rgba=[g, g, g, 1], contype=FLOOR_BIT, conaffinity=0, group=3,
+    )
+    for i, z in enumerate(layout.zones):
+        x0, y0, x1, y1 = z.rect
+        wb.add_geom(
+            name=f"zone_{z.name}", type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[(x1 - x0) / 2, (y1 - y0) / 2, 0.0005], pos=[(x0 + x1) / 2, (y0 + y1) / 2, 0.0005 + 1e-5 * i],
+            rgba=[z.grey, z.grey, z.grey, 1], contype=0, conaffinity=0, group=2,
+        )
+    t, wh = layout.wall_thickness, layout.wall_height
+    for name, size, pos in (
+        ("wall_south", [w / 2 + t, t / 2, wh / 2], [w / 2, -t / 2, wh / 2]),
+        ("wall_north", [w / 2 + t, t / 2, wh / 2], [w / 2, h + t / 2, wh / 2]),
+        ("wall_west", [t / 2, h / 2, wh / 2], [-t / 2, h / 2, wh / 2]),
+        ("wall_east", [t / 2, h / 2, wh / 2], [w + t / 2, h / 2, wh / 2]),
+    ):
+        wb.add_geom(
+            name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=size, pos=pos, rgba=[0.45, 0.3, 0.2, 1],
+            contype=BODY_BIT, conaffinity=BODY_BIT,
+        )
+    for i, light in enumerate(layout.lights):
+        wb.add_light(name=f"light_{i}", pos=list(light.pos), dir=[0, 0, -1], diffuse=[0.3, 0.3, 0.25])
+        wb.add_geom(
+            name=f"light_{i}_bulb", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.02], pos=list(light.pos),
+            rgba=[1, 0.9, 0.2, 1], contype=0, conaffinity=0, group=2,
+        )
+    wb.add_light(
+        name="sun", pos=[w / 2, h / 2, 5], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+        diffuse=[0.5, 0.5, 0.5],
+    )
+    # Overhead camera framing the whole arena (fovy 45 deg): height from the larger side.
+    height = 0.5 * max(w, h) / np.tan(np.radians(22.5)) * 1.08
+    wb.add_camera(name="overhead", pos=[w / 2, h / 2, height], quat=[1, 0, 0, 0], fovy=45)
+    return spec
+
+
+# --- presets -----------------------------------------------------------------------------------
+
+#: Grey levels of the Brutschy 2012 arena (the paper names colours, not levels: assumed).
+BRUTSCHY_GREY = {"source": 0.5, "nest": 0.5, "interface": 0.0, "harvest": 1.0, "store": 0.75}
+
+
+def brutschy2012(harvest_length: float, width: float = 4.5, height: float = 2.0) -> ArenaLayout:
+    """Brutschy 2012 simulation arena: source strip at x = 0, nest strip at x = width.
+
+    The task interface (0.5 m, black) is centred on the border between the harvest area
+    (source side, ``harvest_length`` long) and the store area (nest side); source and nest are
+    0.3 m grey strips; the harvest area is white, the store area light grey; a light above the
+    nest marks it.
+    """
+    strip, iface = 0.3, 0.5
+    ix = harvest_length
+    if not strip + iface / 2 <= ix <= width - strip - iface / 2:
+        raise ValueError(f"harvest_length = {harvest_length}: must leave room for the source, nest and interface")
+    zones = (
+        Zone("harvest", (0.0, 0.0, ix, height), BRUTSCHY_GREY["harvest"]),
+        Zone("store", (ix, 0.0, width, height), BRUTSCHY_GREY["store"]),
+        Zone("source", (0.0, 0.0, strip, height), BRUTSCHY_GREY["source"]),
+        Zone("nest", (width - strip, 0.0, width, height), BRUTSCHY_GREY["nest"]),
+        Zone("interface", (ix - iface / 2, 0.0, ix + iface / 2, height), BRUTSCHY_GREY["interface"]),
+    )
+    store_length = width - harvest_length
+    return ArenaLayout(
+        size=(width, height),
+        zones=zones,
+        lights=(Light((width - 0.05, height / 2, 0.4), 1.0),),
+        floor_grey=1.0,
+        wall_height=0.1,
+        params={"arena_ratio": store_length / width, "harvest_length": harvest_length, "store_length": store_length},
+    )
+
+
+#: Pini 2013 arena sizes: W (x, along the nest wall) by L (y, from the nest towards the source).
+PINI_SIZES = {"pini2013": (6.7, 4.5), "pini2013-small": (4.5, 4.5), "pini2013-huge": (6.7, 10.0)}
+
+
+def pini2013(size: tuple[float, float], source_distance: float = 4.0) -> ArenaLayout:
+    """Pini 2013 arena: a 1.4 x 0.45 m black nest by the south wall, three lights behind it, a
+    source of 5 objects (one centre, four at 0.17 m) ``source_distance`` (D) from the nest centre."""
+    w, h = size
+    nest = Zone("nest", (w / 2 - 0.7, 0.0, w / 2 + 0.7, 0.45), 0.0)
+    src_y = 0.225 + source_distance
+    if src_y + 0.17 + 0.1 > h:
+        raise ValueError(
+            f"arena.source_distance = {source_distance}: the source must lie inside the {w} x {h} m arena "
+            f"(at most {h - 0.27 - 0.225:.2f} m)"
+        )
+    return ArenaLayout(
+        size=(w, h),
+        zones=(nest,),
+        lights=tuple(Light((w / 2 + dx, 0.02, 0.4), 1.0) for dx in (-0.5, 0.0, 0.5)),
+        sources=(Source("source", (w / 2, src_y), 5, 0.17, "footbot_object"),),
+        floor_grey=0.8,
+        params={"source_distance": source_distance},
+    )
+
+
+#: Preset name -> builder taking the preset's keyword parameters.
+PRESETS: dict[str, Callable[..., ArenaLayout]] = {
+    "brutschy2012-symmetric": lambda: brutschy2012(2.25),
+    "brutschy2012-asymmetric": lambda: brutschy2012(1.5),
+    "brutschy2012-asymmetric-mirrored": lambda: brutschy2012(3.0),
+    **{
+        name: (lambda size=size, source_distance=4.0: pini2013(size, source_distance))
+        for name, size in PINI_SIZES.items()
+    },
+}

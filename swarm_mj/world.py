@@ -1,0 +1,360 @@
+"""The world: arena, robots and objects compiled into one MjModel, and the control loop.
+
+``World.tick`` advances one control period:
+    scenario.before_step -> per group: observation -> controller -> commands (gripper, LEDs,
+    odometry, clipping, drift, track drive) -> mj_step x substeps (in C, sensors off) ->
+    scenario.after_step.
+Python runs once per group per tick, never per robot per physics step.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+import controllers
+from swarm_mj import actuation, odometry, seeding
+from swarm_mj.arena import ArenaLayout, build_arena
+from swarm_mj.config import Config, SwarmConfig
+from swarm_mj.control import GRIP_NONE, Command, Controller, Observation
+from swarm_mj.gripper import Grippers
+from swarm_mj.robots import RobotType, object_spec, robot_spec, robot_type, yaw_quat
+from swarm_mj.scenarios import Scenario, scenario_class
+
+#: Free space kept between robots (and objects) when placing them, m.
+PLACEMENT_CLEARANCE = 0.02
+
+
+@dataclass
+class Group:
+    """One swarm entry of the scenario: robots of one type, fidelity and controller.
+
+    ``robots`` are global robot indices (rows of ``World.poses()``).
+    """
+
+    index: int
+    label: str
+    config: SwarmConfig
+    rtype: RobotType
+    robots: np.ndarray
+    names: list[str]
+    body_ids: np.ndarray
+    qpos_adr: np.ndarray
+    dof_adr: np.ndarray
+    led_geoms: np.ndarray
+    drive: actuation.TrackDrive
+    controller: Controller
+    rng_drift: np.random.Generator
+    mu: np.ndarray = field(default=None)  # type: ignore[assignment]
+    odometry: np.ndarray = field(default=None)  # type: ignore[assignment]
+    grip_result: np.ndarray = field(default=None)  # type: ignore[assignment]
+    led_rgb: np.ndarray = field(default=None)  # type: ignore[assignment]
+    command: Command | None = None
+
+    @property
+    def n(self) -> int:
+        return len(self.robots)
+
+    @property
+    def fidelity(self) -> str:
+        return self.config.fidelity
+
+    def resample_mu(self, rows: np.ndarray) -> None:
+        """Pini 2013, Algorithm 1 (lines 8-10): new mu at start and at every grip."""
+        if self.config.drift_mu is not None:
+            self.mu[rows] = self.config.drift_mu
+        else:
+            self.mu[rows] = actuation.sample_mu(self.rng_drift, self.config.drift_sigma, len(rows))
+
+
+@dataclass
+class Objects:
+    """The world's grippable objects. ``home`` are their start positions (sources)."""
+
+    names: list[str]
+    kinds: list[str]
+    body_ids: np.ndarray
+    qpos_adr: np.ndarray
+    dof_adr: np.ndarray
+    radius: np.ndarray
+    home: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return len(self.names)
+
+
+def _sample_poses(rng: np.random.Generator, layout: ArenaLayout, zone_name: str, n: int, radius: float,
+                  taken: np.ndarray, taken_radius: np.ndarray, where: str) -> np.ndarray:
+    """n poses (x, y, yaw) in the zone, clear of the walls, of ``taken`` and of each other."""
+    zone = layout.zone(zone_name)
+    x0, y0, x1, y1 = zone.rect
+    w, h = layout.size
+    lo = np.array([max(x0, radius + 0.005), max(y0, radius + 0.005)])
+    hi = np.array([min(x1, w - radius - 0.005), min(y1, h - radius - 0.005)])
+    need = n * np.pi * (radius + PLACEMENT_CLEARANCE / 2) ** 2
+    area = np.prod(np.maximum(hi - lo + 2 * radius, 0))
+    if np.any(hi <= lo) or need > 0.6 * area:
+        raise ValueError(
+            f"{where}: {n} robots of radius {radius} m do not fit in zone {zone_name!r} "
+            f"({x1 - x0:.2f} x {y1 - y0:.2f} m)"
+        )
+    pts = list(taken)
+    radii = list(taken_radius)
+    out = []
+    attempts = 0
+    while len(out) < n:
+        attempts += 1
+        if attempts > 2000 * n:
+            raise ValueError(
+                f"{where}: could place only {len(out)} of {n} robots in zone {zone_name!r} without overlap"
+            )
+        p = rng.uniform(lo, hi)
+        if pts:
+            dist = np.linalg.norm(np.asarray(pts) - p, axis=1)
+            if np.any(dist < np.asarray(radii) + radius + PLACEMENT_CLEARANCE):
+                continue
+        pts.append(p)
+        radii.append(radius)
+        out.append((p[0], p[1], rng.uniform(-np.pi, np.pi)))
+    return np.asarray(out)
+
+
+class World:
+    """A compiled arena with its robots and objects, stepping under their controllers.
+
+    Args:
+        config: the validated scenario.
+        seed: overrides ``config.run.seed``.
+    """
+
+    def __init__(self, config: Config, seed: int | None = None):
+        self.config = config
+        self.seed = config.run.seed if seed is None else seed
+        self.layout = config.arena.layout()
+        run = config.run
+        self.control_period = run.control_period
+        self.substeps = run.substeps
+        self.scenario: Scenario = scenario_class(config.scenario.kind)(config.scenario.params)
+
+        spec = build_arena(self.layout)
+        spec.option.timestep = run.physics_dt
+        # sensors are evaluated by the sensor layer at the control tick, never inside mj_step
+        spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_SENSOR
+
+        # objects of the sources
+        obj_names, obj_kinds, obj_home = [], [], []
+        for source in self.layout.sources:
+            for pos in source.object_positions():
+                name = f"obj_{len(obj_names):03d}"
+                frame = spec.worldbody.add_frame(pos=[pos[0], pos[1], 0.0])
+                spec.attach(object_spec(source.object), prefix=f"{name}/", frame=frame)
+                obj_names.append(name)
+                obj_kinds.append(source.object)
+                obj_home.append(pos)
+        obj_home_arr = np.asarray(obj_home, dtype=float).reshape(-1, 2)
+
+        # robots: poses first (placement is world truth, from the run's placement stream)
+        rng_place = seeding.stream(self.seed, "placement")
+        taken = obj_home_arr.copy()
+        taken_r = [0.06] * len(obj_home)
+        self._start_poses: list[np.ndarray] = []
+        names_per_group: list[list[str]] = []
+        for gi, sw in enumerate(config.swarm):
+            rtype = robot_type(sw.robot)
+            where = f"swarm.{gi}"
+            if sw.start_poses is not None:
+                poses = np.asarray(sw.start_poses, dtype=float)
+            else:
+                poses = _sample_poses(rng_place, self.layout, sw.start_zone or "arena", sw.count,
+                                      rtype.body_radius, taken, np.asarray(taken_r), where)
+            taken = np.vstack([taken, poses[:, :2]])
+            taken_r += [rtype.body_radius] * sw.count
+            self._start_poses.append(poses)
+            names = [f"{sw.label}_{i:03d}" for i in range(sw.count)]
+            names_per_group.append(names)
+            for name in names:
+                frame = spec.worldbody.add_frame()
+                spec.attach(robot_spec(sw.robot, sw.fidelity), prefix=f"{name}/", frame=frame)
+                spec.add_equality(
+                    name=f"{name}/grip", type=mujoco.mjtEq.mjEQ_WELD, objtype=mujoco.mjtObj.mjOBJ_BODY,
+                    name1=f"{name}/{rtype.root}", name2="world", active=False,
+                    data=[0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 1, 0],
+                )
+        try:
+            self.model = spec.compile()
+        except Exception as exc:
+            raise ValueError(f"cannot compile the world: {exc}") from exc
+        self.model.flg_surfacevel = 1
+        self.data = mujoco.MjData(self.model)
+        self.spec = spec
+        m = self.model
+
+        ob = np.array([m.body(f"{n}/{k}").id for n, k in zip(obj_names, obj_kinds, strict=True)], dtype=int)
+        self.objects = Objects(
+            names=obj_names, kinds=obj_kinds, body_ids=ob,
+            qpos_adr=np.array([m.jnt_qposadr[m.body_jntadr[b]] for b in ob], dtype=int),
+            dof_adr=np.array([m.jnt_dofadr[m.body_jntadr[b]] for b in ob], dtype=int),
+            radius=np.array([m.geom_size[m.body_geomadr[b]][0] for b in ob]),
+            home=obj_home_arr,
+        )
+
+        self.groups: list[Group] = []
+        start = 0
+        for gi, sw in enumerate(config.swarm):
+            rtype = robot_type(sw.robot)
+            names = names_per_group[gi]
+            body = np.array([m.body(f"{n}/{rtype.root}").id for n in names], dtype=int)
+            left = np.array([[m.geom(f"{n}/{g}").id for g in rtype.track_geoms[0]] for n in names], dtype=int)
+            right = np.array([[m.geom(f"{n}/{g}").id for g in rtype.track_geoms[1]] for n in names], dtype=int)
+            acts = np.zeros((len(names), 3), dtype=int)
+            if sw.fidelity == "fast":
+                acts = np.array([[m.actuator(f"{n}/{a}").id for a in ("drive_forward", "drive_lateral", "drive_yaw")]
+                                 for n in names], dtype=int)
+            leds = np.array([[m.geom(f"{n}/led_{k:02d}").id for k in range(rtype.n_leds)] for n in names], dtype=int)
+            controller = controllers.controller_class(sw.controller)(
+                sw.count, rtype, sw.params, seeding.stream(self.seed, f"controller/{gi}")
+            )
+            self.groups.append(Group(
+                index=gi, label=sw.label, config=sw, rtype=rtype,
+                robots=np.arange(start, start + sw.count), names=names, body_ids=body,
+                qpos_adr=np.array([m.jnt_qposadr[m.body_jntadr[b]] for b in body], dtype=int),
+                dof_adr=np.array([m.jnt_dofadr[m.body_jntadr[b]] for b in body], dtype=int),
+                led_geoms=leds,
+                drive=actuation.TrackDrive(m, sw.fidelity, rtype.wheel_separation, left, right, acts),
+                controller=controller, rng_drift=seeding.stream(self.seed, f"drift/{gi}"),
+            ))
+            start += sw.count
+        self.n_robots = start
+        robot_bodies = np.concatenate([g.body_ids for g in self.groups])
+        gripper_local = np.concatenate([
+            np.tile(m.site_pos[m.site(f"{g.names[0]}/gripper").id], (g.n, 1)) for g in self.groups
+        ])
+        self.grippers = Grippers(
+            m, self.data, robot_bodies,
+            welds=np.array([m.equality(f"{n}/grip").id for g in self.groups for n in g.names], dtype=int),
+            gripper_local=gripper_local,
+            reach=np.concatenate([np.full(g.n, g.rtype.gripper_reach) for g in self.groups]),
+            object_bodies=self.objects.body_ids, object_radius=self.objects.radius,
+        )
+        self.reset()
+
+    # --- state ---------------------------------------------------------------------------------
+
+    def reset(self) -> None:
+        """Put robots at their start poses, objects at home, controllers and odometry at zero."""
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        self.grippers.reset()
+        for g, poses in zip(self.groups, self._start_poses, strict=True):
+            self.set_poses(g, poses)
+            g.mu = np.zeros(g.n)
+            g.resample_mu(np.arange(g.n))
+            g.odometry = np.zeros((g.n, 3))
+            g.grip_result = np.full(g.n, GRIP_NONE, dtype=np.int8)
+            g.led_rgb = np.zeros((g.n, 3))
+            m.geom_rgba[g.led_geoms, :3] = 0.0
+            g.controller.reset(None)
+            g.drive.apply(d, np.zeros(g.n), np.zeros(g.n))
+            g.command = None
+        for k in range(self.objects.n):
+            a = self.objects.qpos_adr[k]
+            d.qpos[a:a + 7] = [*self.objects.home[k], 0.0, 1.0, 0.0, 0.0, 0.0]
+        mujoco.mj_forward(m, d)
+        self.ticks = 0
+        self.physics_steps = 0
+        self.scenario.initialize_episode(self)
+
+    def set_poses(self, group: Group, poses: np.ndarray, rows: np.ndarray | None = None) -> None:
+        """Teleport robots of ``group`` (rows, default all) to poses (k, 3): x, y, yaw."""
+        rows = np.arange(group.n) if rows is None else np.asarray(rows)
+        d = self.data
+        adr = group.qpos_adr[rows]
+        dof = group.dof_adr[rows]
+        if group.fidelity == "full":
+            d.qpos[adr[:, None] + np.arange(3)] = np.column_stack([poses[:, :2], np.zeros(len(rows))])
+            d.qpos[adr[:, None] + np.arange(3, 7)] = yaw_quat(poses[:, 2])
+            d.qvel[dof[:, None] + np.arange(6)] = 0.0
+        else:
+            d.qpos[adr[:, None] + np.arange(3)] = poses
+            d.qvel[dof[:, None] + np.arange(3)] = 0.0
+
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    def group_poses(self, group: Group) -> np.ndarray:
+        """World truth: (n, 3) x, y (m), yaw (rad) of the group's robots."""
+        q = self.data.qpos
+        if group.fidelity == "fast":
+            out = q[group.qpos_adr[:, None] + np.arange(3)].copy()
+            out[:, 2] = np.angle(np.exp(1j * out[:, 2]))
+            return out
+        xyz = q[group.qpos_adr[:, None] + np.arange(3)]
+        w, x, y, z = q[group.qpos_adr[:, None] + np.arange(3, 7)].T
+        yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+        return np.column_stack([xyz[:, :2], yaw])
+
+    def poses(self) -> np.ndarray:
+        """World truth: (N, 3) poses of all robots, in global robot order."""
+        return np.vstack([self.group_poses(g) for g in self.groups])
+
+    def object_positions(self) -> np.ndarray:
+        """World truth: (M, 3) object positions, m."""
+        q = self.data.qpos
+        return q[self.objects.qpos_adr[:, None] + np.arange(3)].copy()
+
+    # --- the loop ------------------------------------------------------------------------------
+
+    def observe(self, group: Group) -> Observation:
+        """What the group's robots sense now."""
+        return Observation(
+            t=self.time, dt=self.control_period,
+            holding=self.grippers.held[group.robots] >= 0,
+            grip_result=group.grip_result.copy(),
+            odometry=group.odometry.copy(),
+        )
+
+    def actuate(self, group: Group, cmd: Command) -> None:
+        """Apply one tick's commands: gripper, LEDs, odometry, then track speeds."""
+        n = group.n
+        group.grip_result[:] = GRIP_NONE
+        if cmd.release is not None and np.any(cmd.release):
+            self.grippers.release(group.robots[np.asarray(cmd.release, bool)])
+        if cmd.grip is not None and np.any(cmd.grip):
+            rows = np.flatnonzero(np.asarray(cmd.grip, bool))
+            result = self.grippers.grip(group.robots[rows])
+            group.grip_result[rows] = result
+            fresh = rows[result > 0]
+            if len(fresh):
+                group.resample_mu(fresh)
+        if cmd.leds is not None:
+            group.led_rgb[:] = np.broadcast_to(cmd.leds, (n, 3))
+            self.model.geom_rgba[group.led_geoms, :3] = group.led_rgb[:, None, :]
+        if cmd.odometry_reset is not None and np.any(cmd.odometry_reset):
+            group.odometry[np.asarray(cmd.odometry_reset, bool)] = 0.0
+        vmax = group.rtype.max_speed
+        left = actuation.clip_speeds(np.asarray(cmd.left, float), vmax)
+        right = actuation.clip_speeds(np.asarray(cmd.right, float), vmax)
+        group.odometry = odometry.integrate(group.odometry, left, right, group.rtype.wheel_separation,
+                                            self.control_period)
+        applied_l, applied_r = actuation.apply_drift(left, right, group.mu)
+        group.drive.apply(self.data, applied_l, applied_r)
+        group.command = cmd
+
+    def tick(self) -> None:
+        """Advance one control period."""
+        self.scenario.before_step(self)
+        for g in self.groups:
+            self.actuate(g, g.controller.step(self.observe(g)))
+        mujoco.mj_step(self.model, self.data, self.substeps)
+        self.physics_steps += self.substeps
+        self.ticks += 1
+        self.scenario.after_step(self)
+
+    def run(self, duration: float) -> None:
+        """Tick for ``duration`` simulated seconds (rounded to whole control periods)."""
+        for _ in range(round(duration / self.control_period)):
+            self.tick()
