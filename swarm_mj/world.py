@@ -349,10 +349,14 @@ class World:
         self.scenario.before_step(self)
         for g in self.groups:
             self.actuate(g, g.controller.step(self.observe(g)))
+        self.advance()
+        self.scenario.after_step(self)
+
+    def advance(self) -> None:
+        """The physics of one control period: ``substeps`` calls of mj_step, in C."""
         mujoco.mj_step(self.model, self.data, self.substeps)
         self.physics_steps += self.substeps
         self.ticks += 1
-        self.scenario.after_step(self)
 
     def run(self, duration: float) -> None:
         """Tick for ``duration`` simulated seconds (rounded to whole control periods)."""

@@ -6,7 +6,7 @@
     <!-- Read by swarm_mj.robots: the robot's kinematic and actuation constants. -->
     <numeric name="wheel_separation" data="0.082"/>
     <numeric name="max_speed" data="0.3"/>
-    <numeric name="body_radius" data="0.06"/>
+    <numeric name="body_radius" data="0.058"/>
     <numeric name="proximity_range" data="0.15"/>
     <numeric name="camera_range" data="0.6"/>
     <numeric name="gripper_reach" data="0.03"/>

@@ -1,0 +1,47 @@
+"""Shared helpers: worlds built from a scenario dict, and a scripted controller for tests."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from swarm_mj.config import validate
+from swarm_mj.control import Command
+from swarm_mj.world import World
+
+ROBOT_FIDELITY = [("footbot", "full"), ("footbot", "fast"), ("sbot", "full"), ("sbot", "fast")]
+
+
+def scenario(robot: str = "footbot", fidelity: str = "full", poses=None, count: int | None = None,
+             size=(5.0, 5.0), params=None, control_period: float = 0.1, **swarm) -> dict:
+    poses = [[1.0, 2.5, 0.0]] if poses is None and "start_zone" not in swarm else poses
+    entry = {"robot": robot, "fidelity": fidelity, "count": count or len(poses),
+             "controller": "constant", "params": params or {}, **swarm}
+    if poses is not None:
+        entry["start_poses"] = poses
+    return {"run": {"control_period": control_period}, "arena": {"size": list(size)}, "swarm": [entry]}
+
+
+def make_world(**kwargs) -> World:
+    arena = kwargs.pop("arena", None)
+    data = scenario(**kwargs)
+    if arena is not None:
+        data["arena"] = arena
+    return World(validate(data))
+
+
+def drive(world: World, left, right, seconds: float, group: int = 0, **cmd) -> None:
+    """Bypass the controller: command the group directly for ``seconds``."""
+    g = world.groups[group]
+    first = True
+    for _ in range(round(seconds / world.control_period)):
+        extra = cmd if first else {}
+        world.actuate(g, Command(left=np.broadcast_to(left, (g.n,)).astype(float),
+                                 right=np.broadcast_to(right, (g.n,)).astype(float), **extra))
+        first = False
+        world.advance()
+
+
+@pytest.fixture(params=ROBOT_FIDELITY, ids=lambda p: f"{p[0]}-{p[1]}")
+def robot_fidelity(request):
+    return request.param

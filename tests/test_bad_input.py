@@ -1,0 +1,77 @@
+"""Bad input raises errors that name what is wrong and where."""
+
+from __future__ import annotations
+
+import pytest
+from conftest import scenario
+
+from swarm_mj import robots
+from swarm_mj.config import ConfigError, validate
+from swarm_mj.world import World
+
+
+def test_missing_model_file(monkeypatch):
+    monkeypatch.setitem(robots.ROBOTS, "ghostbot", "ghostbot")
+    with pytest.raises(FileNotFoundError, match=r"models/ghostbot/ghostbot\.xml"):
+        robots.robot_type("ghostbot")
+
+
+def test_malformed_model_file(monkeypatch, tmp_path):
+    (tmp_path / "brokenbot").mkdir()
+    (tmp_path / "brokenbot" / "brokenbot.xml").write_text("<mujoco><worldbody><body name='a'><geom size=")
+    monkeypatch.setattr(robots, "models_dir", lambda: tmp_path)
+    monkeypatch.setitem(robots.ROBOTS, "brokenbot", "brokenbot")
+    robots.robot_type.cache_clear()
+    try:
+        with pytest.raises(ValueError, match=r"cannot load model .*brokenbot\.xml"):
+            robots.robot_type("brokenbot")
+    finally:
+        robots.robot_type.cache_clear()
+
+
+def test_model_without_constants(monkeypatch, tmp_path):
+    (tmp_path / "plainbot").mkdir()
+    (tmp_path / "plainbot" / "plainbot.xml").write_text(
+        "<mujoco><worldbody><body name='plainbot'><freejoint/><geom name='track_left' size='0.1'/>"
+        "<geom name='track_right' size='0.1'/></body></worldbody></mujoco>"
+    )
+    monkeypatch.setattr(robots, "models_dir", lambda: tmp_path)
+    monkeypatch.setitem(robots.ROBOTS, "plainbot", "plainbot")
+    robots.robot_type.cache_clear()
+    try:
+        with pytest.raises(ValueError, match=r'plainbot\.xml lacks <custom><numeric name="wheel_separation">'):
+            robots.robot_type("plainbot")
+    finally:
+        robots.robot_type.cache_clear()
+
+
+def test_arena_too_small_for_its_robots():
+    data = scenario(poses=None, count=60, start_zone="arena", size=(1.0, 1.0))
+    with pytest.raises(ValueError, match=r"swarm\.0: 60 robots .* do not fit in zone 'arena'"):
+        World(validate(data))
+
+
+def test_zone_outside_arena():
+    data = scenario()
+    data["arena"]["zones"] = [{"name": "nest", "rect": [4.0, 0.0, 6.0, 1.0], "grey": 0.0}]
+    with pytest.raises(ConfigError, match=r"zone 'nest': rect = \[4\.0, 0\.0, 6\.0, 1\.0\] must satisfy"):
+        validate(data)
+
+
+def test_start_pose_outside_arena():
+    data = scenario(poses=[[7.0, 1.0, 0.0]])
+    with pytest.raises(ConfigError, match=r"swarm\.0\.start_poses\.0 = \[7\.0, 1\.0\] lies outside"):
+        validate(data)
+
+
+def test_unknown_start_zone():
+    data = scenario(poses=None, count=2, start_zone="nowhere")
+    with pytest.raises(ConfigError, match=r"swarm\.0\.start_zone: .*no zone named 'nowhere'"):
+        validate(data)
+
+
+def test_control_period_not_multiple_of_physics_dt():
+    data = scenario()
+    data["run"].update(physics_dt=0.003, control_period=0.1)
+    with pytest.raises(ConfigError, match=r"control_period = 0\.1 must be a whole multiple of run\.physics_dt"):
+        validate(data)
