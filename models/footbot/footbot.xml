@@ -22,8 +22,9 @@
         <geom group="3" contype="2" conaffinity="2" rgba="0.6 0.6 0.6 1"/>
       </default>
       <default class="track">
-        <!-- Moving-surface contact with the floor only (bit 1). surfacevel[2] (the capsule's
-             axis, pointing forward) is the side's track speed, written at each control tick. -->
+        <!-- Moving-surface contact with the floor only (bit 1). The capsule's z axis points backward
+             (fromto runs back to front), so surfacevel[2] = v, written at each control tick, moves
+             the contact surface backward at v and drives the side forward at v. -->
         <geom type="capsule" size="0.029 0.01" group="3" contype="0" conaffinity="1" condim="3"
           friction="1 0.005 0.0001" mass="0.1" rgba="0.15 0.15 0.15 1"/>
       </default>

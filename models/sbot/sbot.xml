@@ -48,12 +48,15 @@
       <geom name="chassis" class="collision" type="cylinder" size="0.058 0.045" pos="0 0 0.055" mass="0.52"/>
       <geom name="chassis_visual" class="visual" type="cylinder" size="0.058 0.045" pos="0 0 0.055"
         rgba="0.7 0.7 0.72 1"/>
-      <!-- treels: per side a track and a wheel beside it, driven together. Both are capsules along x
-           (a sphere's frame is not kept by the compiler, and surfacevel acts in the geom frame). -->
+      <!-- treels: per side a track and a wheel beside it, driven together. Each geom's z axis points
+           backward (fromto runs back to front), so surfacevel[2] = v moves the contact surface
+           backward at v and drives the robot forward at v. The wheel is a (near-spherical) ellipsoid:
+           a sphere's frame is not kept by the compiler, and an ellipsoid touches the floor at one
+           point where a capsule touches at two. -->
       <geom name="track_left" class="track" type="capsule" size="0.02 0.01" fromto="-0.01 0.035 0.02 0.01 0.035 0.02"/>
       <geom name="track_right" class="track" type="capsule" size="0.02 0.01" fromto="-0.01 -0.035 0.02 0.01 -0.035 0.02"/>
-      <geom name="wheel_left" class="track" type="capsule" size="0.02 0.002" fromto="-0.002 0.047 0.02 0.002 0.047 0.02"/>
-      <geom name="wheel_right" class="track" type="capsule" size="0.02 0.002" fromto="-0.002 -0.047 0.02 0.002 -0.047 0.02"/>
+      <geom name="wheel_left" class="track" type="ellipsoid" size="0.02 0.02 0.0201" pos="0 0.047 0.02" zaxis="-1 0 0"/>
+      <geom name="wheel_right" class="track" type="ellipsoid" size="0.02 0.02 0.0201" pos="0 -0.047 0.02" zaxis="-1 0 0"/>
       <geom name="track_left_visual" class="visual" type="box" size="0.045 0.008 0.02" pos="0 0.035 0.02"
         rgba="0.1 0.1 0.1 1"/>
       <geom name="track_right_visual" class="visual" type="box" size="0.045 0.008 0.02" pos="0 -0.035 0.02"
