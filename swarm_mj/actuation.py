@@ -40,14 +40,21 @@ class TrackDrive:
     their axis. Fast fidelity: forward speed and yaw rate go to the planar body's servos.
     """
 
-    def __init__(self, model: mujoco.MjModel, fidelity: str, wheel_separation: float,
-                 left_geoms: np.ndarray, right_geoms: np.ndarray, actuators: np.ndarray):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        fidelity: str,
+        wheel_separation: float,
+        left_geoms: np.ndarray,
+        right_geoms: np.ndarray,
+        actuators: np.ndarray,
+    ):
         self.model = model
         self.fidelity = fidelity
         self.b = wheel_separation
-        self.left_geoms = left_geoms      # (n, k) geom ids, full fidelity
+        self.left_geoms = left_geoms  # (n, k) geom ids, full fidelity
         self.right_geoms = right_geoms
-        self.actuators = actuators        # (n, 3) forward, lateral, yaw actuator ids, fast fidelity
+        self.actuators = actuators  # (n, 3) forward, lateral, yaw actuator ids, fast fidelity
 
     def apply(self, data: mujoco.MjData, left: np.ndarray, right: np.ndarray) -> None:
         if self.fidelity == "full":

@@ -120,22 +120,35 @@ def build_arena(layout: ArenaLayout) -> mujoco.MjSpec:
     spec = mujoco.MjSpec()
     spec.modelname = "arena"
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
-    spec.visual.headlight.diffuse = [0.55, 0.55, 0.55]
+    # lighting sums to about 1 on a floor facing up, so grey levels render as themselves
+    spec.visual.headlight.ambient = [0.45, 0.45, 0.45]
+    spec.visual.headlight.diffuse = [0.3, 0.3, 0.3]
+    spec.visual.headlight.specular = [0.0, 0.0, 0.0]
     spec.visual.global_.offwidth = 1920
     spec.visual.global_.offheight = 1920
     wb = spec.worldbody
     g = layout.floor_grey
     wb.add_geom(
-        name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[w / 2 + 1, h / 2 + 1, 0.05],
-        pos=[w / 2, h / 2, 0], rgba=[g, g, g, 1], contype=FLOOR_BIT, conaffinity=0, group=3,
+        name="floor",
+        type=mujoco.mjtGeom.mjGEOM_PLANE,
+        size=[w / 2 + 1, h / 2 + 1, 0.05],
+        pos=[w / 2, h / 2, 0],
+        rgba=[g, g, g, 1],
+        contype=FLOOR_BIT,
+        conaffinity=0,
+        group=0,
     )
     for i, z in enumerate(layout.zones):
         x0, y0, x1, y1 = z.rect
         wb.add_geom(
-            name=f"zone_{z.name}", type=mujoco.mjtGeom.mjGEOM_BOX,
-            size=[(x1 - x0) / 2, (y1 - y0) / 2, 0.0005], pos=[(x0 + x1) / 2, (y0 + y1) / 2, 0.0005 + 1e-5 * i],
-            rgba=[z.grey, z.grey, z.grey, 1], contype=0, conaffinity=0, group=2,
+            name=f"zone_{z.name}",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[(x1 - x0) / 2, (y1 - y0) / 2, 0.0005],
+            pos=[(x0 + x1) / 2, (y0 + y1) / 2, 0.0005 + 1e-5 * i],
+            rgba=[z.grey, z.grey, z.grey, 1],
+            contype=0,
+            conaffinity=0,
+            group=2,
         )
     t, wh = layout.wall_thickness, layout.wall_height
     for name, size, pos in (
@@ -145,18 +158,35 @@ def build_arena(layout: ArenaLayout) -> mujoco.MjSpec:
         ("wall_east", [t / 2, h / 2, wh / 2], [w + t / 2, h / 2, wh / 2]),
     ):
         wb.add_geom(
-            name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=size, pos=pos, rgba=[0.45, 0.3, 0.2, 1],
-            contype=BODY_BIT, conaffinity=BODY_BIT,
+            name=name,
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=size,
+            pos=pos,
+            rgba=[0.45, 0.3, 0.2, 1],
+            contype=BODY_BIT,
+            conaffinity=BODY_BIT,
         )
     for i, light in enumerate(layout.lights):
-        wb.add_light(name=f"light_{i}", pos=list(light.pos), dir=[0, 0, -1], diffuse=[0.3, 0.3, 0.25])
+        wb.add_light(
+            name=f"light_{i}", pos=list(light.pos), dir=[0, 0, -1], diffuse=[0.1, 0.1, 0.08], specular=[0.0, 0.0, 0.0]
+        )
         wb.add_geom(
-            name=f"light_{i}_bulb", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.02], pos=list(light.pos),
-            rgba=[1, 0.9, 0.2, 1], contype=0, conaffinity=0, group=2,
+            name=f"light_{i}_bulb",
+            type=mujoco.mjtGeom.mjGEOM_SPHERE,
+            size=[0.02],
+            pos=list(light.pos),
+            rgba=[1, 0.9, 0.2, 1],
+            contype=0,
+            conaffinity=0,
+            group=2,
         )
     wb.add_light(
-        name="sun", pos=[w / 2, h / 2, 5], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
-        diffuse=[0.5, 0.5, 0.5],
+        name="sun",
+        pos=[w / 2, h / 2, 5],
+        dir=[0, 0, -1],
+        type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+        diffuse=[0.25, 0.25, 0.25],
+        specular=[0.0, 0.0, 0.0],
     )
     # Overhead camera framing the whole arena (fovy 45 deg): height from the larger side.
     height = 0.5 * max(w, h) / np.tan(np.radians(22.5)) * 1.08

@@ -190,6 +190,7 @@ class Config(_Strict):
 
 # --- loading, overrides, messages -------------------------------------------------------------
 
+
 def _fields_at(loc: tuple) -> list[str]:
     """Valid keys of the model at location ``loc`` (for suggestions)."""
     model: Any = Config
@@ -287,8 +288,15 @@ def load_config(path: Path | str, overrides: list[str] = ()) -> Config:
     return validate(data)
 
 
-
 __all__ = [
-    "Config", "ConfigError", "RunConfig", "ArenaConfig", "SwarmConfig", "ScenarioConfig", "load_config",
-    "validate", "apply_override", "FIDELITIES",
+    "Config",
+    "ConfigError",
+    "RunConfig",
+    "ArenaConfig",
+    "SwarmConfig",
+    "ScenarioConfig",
+    "load_config",
+    "validate",
+    "apply_override",
+    "FIDELITIES",
 ]

@@ -90,9 +90,7 @@ class Controller:
         unknown = set(params) - set(self.PARAMS)
         if unknown:
             allowed = ", ".join(sorted(self.PARAMS)) or "none"
-            raise ValueError(
-                f"controller {type(self).__name__}: unknown params {sorted(unknown)} (allowed: {allowed})"
-            )
+            raise ValueError(f"controller {type(self).__name__}: unknown params {sorted(unknown)} (allowed: {allowed})")
         self.n = n
         self.robot = robot
         self.params = {**self.PARAMS, **params}

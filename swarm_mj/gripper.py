@@ -40,9 +40,17 @@ class Grippers:
         object_radius: (M,) radius of each object, m.
     """
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, robot_bodies: np.ndarray,
-                 welds: np.ndarray, gripper_local: np.ndarray, reach: np.ndarray,
-                 object_bodies: np.ndarray, object_radius: np.ndarray):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        robot_bodies: np.ndarray,
+        welds: np.ndarray,
+        gripper_local: np.ndarray,
+        reach: np.ndarray,
+        object_bodies: np.ndarray,
+        object_radius: np.ndarray,
+    ):
         self.model, self.data = model, data
         self.robot_bodies = robot_bodies
         self.welds = welds
@@ -69,12 +77,12 @@ class Grippers:
         if len(self.object_bodies) == 0 or len(robots) == 0:
             return np.full(len(robots), -1)
         d = self.data
-        pos = d.xpos[self.robot_bodies[robots]]            # (k, 3)
+        pos = d.xpos[self.robot_bodies[robots]]  # (k, 3)
         mat = d.xmat[self.robot_bodies[robots]].reshape(-1, 3, 3)
         jaws = pos + np.einsum("kij,kj->ki", mat, self.gripper_local[robots])
         heading = mat[:, :2, 0]
-        obj = d.xpos[self.object_bodies][:, :2]             # (M, 2)
-        rel = obj[None, :, :] - jaws[:, None, :2]           # (k, M, 2)
+        obj = d.xpos[self.object_bodies][:, :2]  # (M, 2)
+        rel = obj[None, :, :] - jaws[:, None, :2]  # (k, M, 2)
         gap = np.linalg.norm(rel, axis=2) - self.object_radius[None, :]
         ahead = np.einsum("kmi,ki->km", obj[None, :, :] - pos[:, None, :2], heading) > 0
         ok = (gap <= self.reach[robots, None]) & ahead

@@ -99,7 +99,7 @@ class RobotType:
 def _numeric(spec: mujoco.MjSpec, name: str, path: Path) -> float:
     numeric = spec.numeric(name)
     if numeric is None or len(numeric.data) == 0:
-        raise ValueError(f"model {path} lacks <custom><numeric name=\"{name}\">")
+        raise ValueError(f'model {path} lacks <custom><numeric name="{name}">')
     return float(numeric.data[0])
 
 

@@ -52,6 +52,7 @@ class Group:
     grip_result: np.ndarray = field(default=None)  # type: ignore[assignment]
     led_rgb: np.ndarray = field(default=None)  # type: ignore[assignment]
     command: Command | None = None
+    last_senses: dict = field(default_factory=dict)
 
     @property
     def n(self) -> int:
@@ -86,8 +87,16 @@ class Objects:
         return len(self.names)
 
 
-def _sample_poses(rng: np.random.Generator, layout: ArenaLayout, zone_name: str, n: int, radius: float,
-                  taken: np.ndarray, taken_radius: np.ndarray, where: str) -> np.ndarray:
+def _sample_poses(
+    rng: np.random.Generator,
+    layout: ArenaLayout,
+    zone_name: str,
+    n: int,
+    radius: float,
+    taken: np.ndarray,
+    taken_radius: np.ndarray,
+    where: str,
+) -> np.ndarray:
     """n poses (x, y, yaw) in the zone, clear of the walls, of ``taken`` and of each other."""
     zone = layout.zone(zone_name)
     x0, y0, x1, y1 = zone.rect
@@ -168,8 +177,16 @@ class World:
             if sw.start_poses is not None:
                 poses = np.asarray(sw.start_poses, dtype=float)
             else:
-                poses = _sample_poses(rng_place, self.layout, sw.start_zone or "arena", sw.count,
-                                      rtype.body_radius, taken, np.asarray(taken_r), where)
+                poses = _sample_poses(
+                    rng_place,
+                    self.layout,
+                    sw.start_zone or "arena",
+                    sw.count,
+                    rtype.body_radius,
+                    taken,
+                    np.asarray(taken_r),
+                    where,
+                )
             taken = np.vstack([taken, poses[:, :2]])
             taken_r += [rtype.body_radius] * sw.count
             self._start_poses.append(poses)
@@ -179,8 +196,12 @@ class World:
                 frame = spec.worldbody.add_frame()
                 spec.attach(robot_spec(sw.robot, sw.fidelity), prefix=f"{name}/", frame=frame)
                 spec.add_equality(
-                    name=f"{name}/grip", type=mujoco.mjtEq.mjEQ_WELD, objtype=mujoco.mjtObj.mjOBJ_BODY,
-                    name1=f"{name}/{rtype.root}", name2="world", active=False,
+                    name=f"{name}/grip",
+                    type=mujoco.mjtEq.mjEQ_WELD,
+                    objtype=mujoco.mjtObj.mjOBJ_BODY,
+                    name1=f"{name}/{rtype.root}",
+                    name2="world",
+                    active=False,
                     data=[0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 1, 0],
                 )
         try:
@@ -194,7 +215,9 @@ class World:
 
         ob = np.array([m.body(f"{n}/{k}").id for n, k in zip(obj_names, obj_kinds, strict=True)], dtype=int)
         self.objects = Objects(
-            names=obj_names, kinds=obj_kinds, body_ids=ob,
+            names=obj_names,
+            kinds=obj_kinds,
+            body_ids=ob,
             qpos_adr=np.array([m.jnt_qposadr[m.body_jntadr[b]] for b in ob], dtype=int),
             dof_adr=np.array([m.jnt_dofadr[m.body_jntadr[b]] for b in ob], dtype=int),
             radius=np.array([m.geom_size[m.body_geomadr[b]][0] for b in ob]),
@@ -211,33 +234,49 @@ class World:
             right = np.array([[m.geom(f"{n}/{g}").id for g in rtype.track_geoms[1]] for n in names], dtype=int)
             acts = np.zeros((len(names), 3), dtype=int)
             if sw.fidelity == "fast":
-                acts = np.array([[m.actuator(f"{n}/{a}").id for a in ("drive_forward", "drive_lateral", "drive_yaw")]
-                                 for n in names], dtype=int)
+                acts = np.array(
+                    [
+                        [m.actuator(f"{n}/{a}").id for a in ("drive_forward", "drive_lateral", "drive_yaw")]
+                        for n in names
+                    ],
+                    dtype=int,
+                )
             leds = np.array([[m.geom(f"{n}/led_{k:02d}").id for k in range(rtype.n_leds)] for n in names], dtype=int)
             controller = controllers.controller_class(sw.controller)(
                 sw.count, rtype, sw.params, seeding.stream(self.seed, f"controller/{gi}")
             )
-            self.groups.append(Group(
-                index=gi, label=sw.label, config=sw, rtype=rtype,
-                robots=np.arange(start, start + sw.count), names=names, body_ids=body,
-                qpos_adr=np.array([m.jnt_qposadr[m.body_jntadr[b]] for b in body], dtype=int),
-                dof_adr=np.array([m.jnt_dofadr[m.body_jntadr[b]] for b in body], dtype=int),
-                led_geoms=leds,
-                drive=actuation.TrackDrive(m, sw.fidelity, rtype.wheel_separation, left, right, acts),
-                controller=controller, rng_drift=seeding.stream(self.seed, f"drift/{gi}"),
-            ))
+            self.groups.append(
+                Group(
+                    index=gi,
+                    label=sw.label,
+                    config=sw,
+                    rtype=rtype,
+                    robots=np.arange(start, start + sw.count),
+                    names=names,
+                    body_ids=body,
+                    qpos_adr=np.array([m.jnt_qposadr[m.body_jntadr[b]] for b in body], dtype=int),
+                    dof_adr=np.array([m.jnt_dofadr[m.body_jntadr[b]] for b in body], dtype=int),
+                    led_geoms=leds,
+                    drive=actuation.TrackDrive(m, sw.fidelity, rtype.wheel_separation, left, right, acts),
+                    controller=controller,
+                    rng_drift=seeding.stream(self.seed, f"drift/{gi}"),
+                )
+            )
             start += sw.count
         self.n_robots = start
         robot_bodies = np.concatenate([g.body_ids for g in self.groups])
-        gripper_local = np.concatenate([
-            np.tile(m.site_pos[m.site(f"{g.names[0]}/gripper").id], (g.n, 1)) for g in self.groups
-        ])
+        gripper_local = np.concatenate(
+            [np.tile(m.site_pos[m.site(f"{g.names[0]}/gripper").id], (g.n, 1)) for g in self.groups]
+        )
         self.grippers = Grippers(
-            m, self.data, robot_bodies,
+            m,
+            self.data,
+            robot_bodies,
             welds=np.array([m.equality(f"{n}/grip").id for g in self.groups for n in g.names], dtype=int),
             gripper_local=gripper_local,
             reach=np.concatenate([np.full(g.n, g.rtype.gripper_reach) for g in self.groups]),
-            object_bodies=self.objects.body_ids, object_radius=self.objects.radius,
+            object_bodies=self.objects.body_ids,
+            object_radius=self.objects.radius,
         )
         self.reset()
 
@@ -261,10 +300,11 @@ class World:
             g.command = None
         for k in range(self.objects.n):
             a = self.objects.qpos_adr[k]
-            d.qpos[a:a + 7] = [*self.objects.home[k], 0.0, 1.0, 0.0, 0.0, 0.0]
+            d.qpos[a : a + 7] = [*self.objects.home[k], 0.0, 1.0, 0.0, 0.0, 0.0]
         mujoco.mj_forward(m, d)
         self.ticks = 0
         self.physics_steps = 0
+        self.events: list[dict] = []
         self.scenario.initialize_episode(self)
 
     def set_poses(self, group: Group, poses: np.ndarray, rows: np.ndarray | None = None) -> None:
@@ -306,12 +346,28 @@ class World:
         q = self.data.qpos
         return q[self.objects.qpos_adr[:, None] + np.arange(3)].copy()
 
+    def robot_name(self, index: int) -> str:
+        """Name of global robot ``index`` (e.g. "footbot_007")."""
+        for g in self.groups:
+            if g.robots[0] <= index <= g.robots[-1]:
+                return g.names[index - g.robots[0]]
+        raise IndexError(f"no robot {index}")
+
+    def log_event(self, robot: int, kind: str, detail: str = "") -> None:
+        """Record an event (grip, drop, hand-over, transfer, task switch...) at the current time."""
+        self.events.append({"t": self.time, "robot": self.robot_name(robot), "kind": kind, "detail": detail})
+
     # --- the loop ------------------------------------------------------------------------------
+
+    def senses_now(self) -> dict[str, dict[str, np.ndarray]]:
+        """Last observation's sensor readings per group label (for recordings)."""
+        return {g.label: g.last_senses for g in self.groups if g.last_senses}
 
     def observe(self, group: Group) -> Observation:
         """What the group's robots sense now."""
         return Observation(
-            t=self.time, dt=self.control_period,
+            t=self.time,
+            dt=self.control_period,
             holding=self.grippers.held[group.robots] >= 0,
             grip_result=group.grip_result.copy(),
             odometry=group.odometry.copy(),
@@ -321,15 +377,28 @@ class World:
         """Apply one tick's commands: gripper, LEDs, odometry, then track speeds."""
         n = group.n
         group.grip_result[:] = GRIP_NONE
+        grippers = self.grippers
         if cmd.release is not None and np.any(cmd.release):
-            self.grippers.release(group.robots[np.asarray(cmd.release, bool)])
+            robots = group.robots[np.asarray(cmd.release, bool)]
+            for r in robots[grippers.held[robots] >= 0]:
+                self.log_event(int(r), "drop", self.objects.names[grippers.held[r]])
+            grippers.release(robots)
         if cmd.grip is not None and np.any(cmd.grip):
             rows = np.flatnonzero(np.asarray(cmd.grip, bool))
-            result = self.grippers.grip(group.robots[rows])
+            was_free = grippers.held[group.robots[rows]] < 0
+            holder_before = grippers.holder
+            result = grippers.grip(group.robots[rows])
             group.grip_result[rows] = result
-            fresh = rows[result > 0]
+            fresh = rows[(result > 0) & was_free]
             if len(fresh):
                 group.resample_mu(fresh)
+                for r in group.robots[fresh]:
+                    obj = int(grippers.held[r])
+                    prev = holder_before[obj]
+                    if prev >= 0:
+                        self.log_event(int(r), "hand-over", f"{self.objects.names[obj]} from {self.robot_name(prev)}")
+                    else:
+                        self.log_event(int(r), "grip", self.objects.names[obj])
         if cmd.leds is not None:
             group.led_rgb[:] = np.broadcast_to(cmd.leds, (n, 3))
             self.model.geom_rgba[group.led_geoms, :3] = group.led_rgb[:, None, :]
@@ -338,8 +407,9 @@ class World:
         vmax = group.rtype.max_speed
         left = actuation.clip_speeds(np.asarray(cmd.left, float), vmax)
         right = actuation.clip_speeds(np.asarray(cmd.right, float), vmax)
-        group.odometry = odometry.integrate(group.odometry, left, right, group.rtype.wheel_separation,
-                                            self.control_period)
+        group.odometry = odometry.integrate(
+            group.odometry, left, right, group.rtype.wheel_separation, self.control_period
+        )
         applied_l, applied_r = actuation.apply_drift(left, right, group.mu)
         group.drive.apply(self.data, applied_l, applied_r)
         group.command = cmd

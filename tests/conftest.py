@@ -12,11 +12,25 @@ from swarm_mj.world import World
 ROBOT_FIDELITY = [("footbot", "full"), ("footbot", "fast"), ("sbot", "full"), ("sbot", "fast")]
 
 
-def scenario(robot: str = "footbot", fidelity: str = "full", poses=None, count: int | None = None,
-             size=(5.0, 5.0), params=None, control_period: float = 0.1, **swarm) -> dict:
+def scenario(
+    robot: str = "footbot",
+    fidelity: str = "full",
+    poses=None,
+    count: int | None = None,
+    size=(5.0, 5.0),
+    params=None,
+    control_period: float = 0.1,
+    **swarm,
+) -> dict:
     poses = [[1.0, 2.5, 0.0]] if poses is None and "start_zone" not in swarm else poses
-    entry = {"robot": robot, "fidelity": fidelity, "count": count or len(poses),
-             "controller": "constant", "params": params or {}, **swarm}
+    entry = {
+        "robot": robot,
+        "fidelity": fidelity,
+        "count": count or len(poses),
+        "controller": "constant",
+        "params": params or {},
+        **swarm,
+    }
     if poses is not None:
         entry["start_poses"] = poses
     return {"run": {"control_period": control_period}, "arena": {"size": list(size)}, "swarm": [entry]}
@@ -36,8 +50,14 @@ def drive(world: World, left, right, seconds: float, group: int = 0, **cmd) -> N
     first = True
     for _ in range(round(seconds / world.control_period)):
         extra = cmd if first else {}
-        world.actuate(g, Command(left=np.broadcast_to(left, (g.n,)).astype(float),
-                                 right=np.broadcast_to(right, (g.n,)).astype(float), **extra))
+        world.actuate(
+            g,
+            Command(
+                left=np.broadcast_to(left, (g.n,)).astype(float),
+                right=np.broadcast_to(right, (g.n,)).astype(float),
+                **extra,
+            ),
+        )
         first = False
         world.advance()
 

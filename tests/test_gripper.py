@@ -26,8 +26,12 @@ def _front_gap(world, robot_index: int = 0) -> np.ndarray:
 def test_grip_carry_turn_release(robot_fidelity):
     robot, fidelity = robot_fidelity
     jaw = make_world(robot=robot, fidelity=fidelity).grippers.gripper_local[0, 0]
-    world = make_world(robot=robot, fidelity=fidelity, poses=[[1.0, 2.5, 0.0]],
-                       arena=_arena(robot, 1.0 + jaw + {"footbot": 0.04, "sbot": 0.03}[robot] + 0.015))
+    world = make_world(
+        robot=robot,
+        fidelity=fidelity,
+        poses=[[1.0, 2.5, 0.0]],
+        arena=_arena(robot, 1.0 + jaw + {"footbot": 0.04, "sbot": 0.03}[robot] + 0.015),
+    )
     drive(world, 0.0, 0.0, 0.1, grip=np.array([True]))
     assert world.groups[0].grip_result[0] == GRIP_OK
     drive(world, 0.0, 0.0, 0.5)
@@ -62,8 +66,9 @@ def test_nothing_in_reach(robot_fidelity):
     assert world.groups[0].grip_result[0] == GRIP_NOTHING_IN_REACH
 
 
-@pytest.mark.parametrize("robot,fidelity", [("footbot", "full"), ("footbot", "fast"), ("sbot", "full"),
-                                            ("sbot", "fast")])
+@pytest.mark.parametrize(
+    "robot,fidelity", [("footbot", "full"), ("footbot", "fast"), ("sbot", "full"), ("sbot", "fast")]
+)
 def test_hand_over(robot, fidelity):
     probe = make_world(robot=robot, fidelity=fidelity)
     jaw = probe.grippers.gripper_local[0, 0]
@@ -71,8 +76,9 @@ def test_hand_over(robot, fidelity):
     ox = 1.0 + jaw + r_obj + 0.002
     # robot B faces robot A across the object, its jaws just in reach of it
     bx = ox + r_obj + jaw + 0.01 + 0.005
-    world = make_world(robot=robot, fidelity=fidelity, poses=[[1.0, 2.5, 0.0], [bx, 2.5, np.pi]],
-                       arena=_arena(robot, ox - 0.01))
+    world = make_world(
+        robot=robot, fidelity=fidelity, poses=[[1.0, 2.5, 0.0], [bx, 2.5, np.pi]], arena=_arena(robot, ox - 0.01)
+    )
     g = world.groups[0]
     drive(world, 0.0, 0.0, 0.1, grip=np.array([True, False]))
     drive(world, 0.0, 0.0, 0.5)
@@ -94,8 +100,13 @@ def test_grip_resamples_drift(robot_fidelity):
     robot, fidelity = robot_fidelity
     probe = make_world(robot=robot, fidelity=fidelity)
     jaw = probe.grippers.gripper_local[0, 0]
-    world = make_world(robot=robot, fidelity=fidelity, poses=[[1.0, 2.5, 0.0]], drift_sigma=0.0134,
-                       arena=_arena(robot, 1.0 + jaw + 0.05))
+    world = make_world(
+        robot=robot,
+        fidelity=fidelity,
+        poses=[[1.0, 2.5, 0.0]],
+        drift_sigma=0.0134,
+        arena=_arena(robot, 1.0 + jaw + 0.05),
+    )
     mu0 = world.groups[0].mu.copy()
     assert mu0[0] > 0
     drive(world, 0.0, 0.0, 0.1, grip=np.array([True]))

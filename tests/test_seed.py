@@ -11,8 +11,16 @@ from swarm_mj.world import World
 
 
 def _run(seed: int, fidelity: str) -> np.ndarray:
-    data = scenario(robot="footbot", fidelity=fidelity, poses=None, count=8, start_zone="arena",
-                    size=(2.0, 2.0), drift_sigma=0.0134, params={"left": 0.1, "right": 0.08})
+    data = scenario(
+        robot="footbot",
+        fidelity=fidelity,
+        poses=None,
+        count=8,
+        start_zone="arena",
+        size=(2.0, 2.0),
+        drift_sigma=0.0134,
+        params={"left": 0.1, "right": 0.08},
+    )
     data["run"]["seed"] = seed
     world = World(validate(data))
     world.run(60.0)

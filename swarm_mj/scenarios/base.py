@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
 if TYPE_CHECKING:
     from swarm_mj.world import World
 
@@ -35,8 +37,16 @@ class Scenario:
         """Called at each control tick after the physics advanced one control period."""
 
     def metrics(self, world: World) -> dict[str, float]:
-        """The scenario's metrics now (sampled every sample period)."""
-        return {}
+        """The scenario's metrics now (sampled every sample period into metrics.csv)."""
+        return {"robots_holding": float(np.count_nonzero(world.grippers.held >= 0))}
+
+    def final_metrics(self, world: World) -> dict[str, Any]:
+        """The run's result (summary.json ``metrics``); by default the last sample's metrics."""
+        return self.metrics(world)
+
+    def carrying(self, world: World) -> np.ndarray:
+        """(N,) bool: whether each robot carries an object (abstract objects override this)."""
+        return world.grippers.held >= 0
 
     def is_finished(self, world: World) -> bool:
         return False

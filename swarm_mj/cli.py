@@ -1,0 +1,154 @@
+"""The ``swarm-mj`` command."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+from swarm_mj.config import ConfigError
+
+EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--video-size {text!r}: expected WIDTHxHEIGHT, e.g. 640x480") from None
+    if not (16 <= w <= 3840 and 16 <= h <= 2160) or w % 2 or h % 2:
+        raise argparse.ArgumentTypeError(f"--video-size {text!r}: width and height must be even, 16..3840 x 16..2160")
+    return w, h
+
+
+def _window(text: str) -> tuple[float, float]:
+    try:
+        start, end = (float(v) if v else None for v in text.split(":"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"--video-window {text!r}: expected START:END in seconds, e.g. 60:120"
+        ) from None
+    start = 0.0 if start is None else start
+    end = float("inf") if end is None else end
+    if not 0 <= start < end:
+        raise argparse.ArgumentTypeError(f"--video-window {text!r}: need 0 <= START < END")
+    return start, end
+
+
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"{text} must be > 0")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="swarm-mj", description="MuJoCo simulator for swarm robotics.")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    run = sub.add_parser("run", help="run one scenario file and write its outputs to a folder")
+    run.add_argument("scenario", type=Path, help="scenario TOML file")
+    run.add_argument("--out", type=Path, required=True, help="output folder (must not exist or be empty)")
+    run.add_argument("--seed", type=int, help="override run.seed")
+    run.add_argument("--duration", type=_positive, help="override run.duration, simulated seconds")
+    run.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override any key, e.g. --set swarm.0.count=4 (repeatable)",
+    )
+    run.add_argument("--record", action="store_true", help="write recording.rrd for the Rerun viewer")
+    run.add_argument("--record-senses", action="store_true", help="also record every robot's sensor readings")
+    run.add_argument("--video", action="store_true", help="write video.mp4 (headless)")
+    run.add_argument(
+        "--video-fps",
+        type=_positive,
+        default=5.0,
+        help="frames per simulated second (played at 30 fps: below 30 is a time-lapse)",
+    )
+    run.add_argument("--video-size", type=_size, default=(640, 480), metavar="WxH")
+    run.add_argument("--video-window", type=_window, metavar="START:END", help="simulated seconds to film")
+    run.add_argument("--video-follow", metavar="ROBOT", help="follow this robot (e.g. footbot_003)")
+    run.add_argument("--force", action="store_true", help="replace a non-empty output folder")
+    run.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    view = sub.add_parser("view", help="open a recording in the Rerun viewer")
+    view.add_argument("recording", type=Path)
+    return parser
+
+
+def _raise_interrupt(signum, frame):  # noqa: ARG001
+    raise KeyboardInterrupt
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from swarm_mj.config import load_config
+    from swarm_mj.runner import OutputExists, RunOptions, run
+
+    overrides = list(args.overrides)
+    if args.seed is not None:
+        overrides.append(f"run.seed={args.seed}")
+    if args.duration is not None:
+        overrides.append(f"run.duration={args.duration}")
+    opts = RunOptions(
+        out=args.out,
+        record=args.record or args.record_senses,
+        record_senses=args.record_senses,
+        video=args.video,
+        video_fps=args.video_fps,
+        video_size=args.video_size,
+        video_window=args.video_window,
+        video_follow=args.video_follow,
+        force=args.force,
+        quiet=args.quiet,
+    )
+    try:
+        config = load_config(args.scenario, overrides)
+        summary = run(config, opts)
+    except (ConfigError, OutputExists, ValueError, KeyError, FileNotFoundError) as exc:
+        message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+        print(f"swarm-mj run: {message}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print(f"swarm-mj run: interrupted; no output written to {args.out}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    if not args.quiet:
+        print(
+            f"{summary['sim_seconds']:.0f} simulated s in {summary['wall_seconds']:.1f} s "
+            f"({summary['real_time_factor']:.1f}x real time); outputs in {args.out}"
+        )
+    return 0
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    path = args.recording
+    if not path.is_file():
+        print(f"swarm-mj view: {path} does not exist", file=sys.stderr)
+        return EXIT_USAGE
+    viewer = shutil.which("rerun")
+    command = [viewer or "rerun", str(path)]
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")) or viewer is None:
+        print("no display here; on a machine with a screen run:\n  " + " ".join(command))
+        return 0
+    return subprocess.call(command)
+
+
+def main(argv: list[str] | None = None) -> None:
+    signal.signal(signal.SIGTERM, _raise_interrupt)
+    args = build_parser().parse_args(argv)
+    handler = {"run": cmd_run, "view": cmd_view}[args.command]
+    sys.exit(handler(args))
+
+
+if __name__ == "__main__":
+    main()

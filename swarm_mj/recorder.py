@@ -1,0 +1,284 @@
+"""Rerun recordings. This module owns the entity-path tree:
+
+    world/arena/floor, world/arena/zones/<zone>, world/arena/walls, world/arena/lights,
+    world/arena/sources/<source>             static geometry, logged once
+    world/robots/<robot>                     pose (Transform3D) per sample
+    world/robots/<robot>/body                the robot's hull (static size), colour and label = state
+    world/robots/<robot>/senses/<sense>      readings, with --record-senses
+    world/trails/<robot>                     the last TRAIL_SAMPLES positions, per sample
+    world/objects                            object positions per sample
+    metrics/<name>                           the scenario's metrics, per sample
+    events                                   grip, drop, transfer, task switch ... as a text log
+    video                                    the rendered MP4, with --video
+
+Samples are buffered and sent in batches with ``send_columns`` on the ``sim_time`` timeline.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from swarm_mj.world import World
+
+TIMELINE = "sim_time"
+TRAIL_SAMPLES = 30
+FLUSH_SAMPLES = 200
+
+#: Colours of controller states (by state index), RGBA.
+PALETTE = np.array(
+    [
+        [31, 119, 180, 255],
+        [255, 127, 14, 255],
+        [44, 160, 44, 255],
+        [214, 39, 40, 255],
+        [148, 103, 189, 255],
+        [140, 86, 75, 255],
+        [227, 119, 194, 255],
+        [127, 127, 127, 255],
+        [188, 189, 34, 255],
+        [23, 190, 207, 255],
+    ],
+    dtype=np.uint8,
+)
+
+
+def robot_path(name: str) -> str:
+    return f"world/robots/{name}"
+
+
+def blueprint(with_video: bool) -> rrb.Blueprint:
+    side = [rrb.TimeSeriesView(origin="metrics", name="metrics"), rrb.TextLogView(origin="events", name="events")]
+    if with_video:
+        side.append(rrb.Spatial2DView(origin="video", name="video"))
+    return rrb.Blueprint(
+        rrb.Horizontal(rrb.Spatial3DView(origin="world", name="arena"), rrb.Vertical(*side), column_shares=[3, 2]),
+        collapse_panels=True,
+    )
+
+
+class Recorder:
+    """Writes one run's recording to ``path``.
+
+    Args:
+        world: the world being run (its static geometry is logged at once).
+        path: the .rrd file.
+        senses: also record each robot's sensor readings.
+    """
+
+    def __init__(self, world: World, path: Path, senses: bool = False, with_video: bool = False):
+        self.world = world
+        self.senses = senses
+        self.rec = rr.RecordingStream("swarm_mj", recording_id=f"seed-{world.seed}")
+        self.rec.save(str(path))
+        self.rec.send_blueprint(blueprint(with_video))
+        self.names = [n for g in world.groups for n in g.names]
+        self._t: list[float] = []
+        self._poses: list[np.ndarray] = []
+        self._states: list[np.ndarray] = []
+        self._objects: list[np.ndarray] = []
+        self._metrics: list[dict[str, float]] = []
+        self._senses: list[dict[str, np.ndarray]] = []
+        self._history: list[np.ndarray] = []  # (N, 2) positions of the last samples sent, for trails
+        self._log_static()
+
+    # --- static ------------------------------------------------------------------------------
+
+    def _log_static(self) -> None:
+        rec, lay = self.rec, self.world.layout
+        w, h = lay.size
+        g = lay.floor_grey
+        rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        rec.log(
+            "world/arena/floor",
+            rr.Boxes3D(
+                centers=[[w / 2, h / 2, -0.001]],
+                half_sizes=[[w / 2, h / 2, 0.001]],
+                colors=[[int(255 * g)] * 3],
+                fill_mode="solid",
+            ),
+            static=True,
+        )
+        for z in lay.zones:
+            x0, y0, x1, y1 = z.rect
+            grey = int(255 * z.grey)
+            rec.log(
+                f"world/arena/zones/{z.name}",
+                rr.Boxes3D(
+                    centers=[[(x0 + x1) / 2, (y0 + y1) / 2, 0.0]],
+                    half_sizes=[[(x1 - x0) / 2, (y1 - y0) / 2, 0.0005]],
+                    colors=[[grey, grey, grey]],
+                    fill_mode="solid",
+                    labels=[z.name],
+                ),
+                static=True,
+            )
+        t, wh = lay.wall_thickness, lay.wall_height
+        rec.log(
+            "world/arena/walls",
+            rr.Boxes3D(
+                centers=[
+                    [w / 2, -t / 2, wh / 2],
+                    [w / 2, h + t / 2, wh / 2],
+                    [-t / 2, h / 2, wh / 2],
+                    [w + t / 2, h / 2, wh / 2],
+                ],
+                half_sizes=[[w / 2 + t, t / 2, wh / 2]] * 2 + [[t / 2, h / 2, wh / 2]] * 2,
+                colors=[[115, 77, 51]],
+                fill_mode="solid",
+            ),
+            static=True,
+        )
+        if lay.lights:
+            rec.log(
+                "world/arena/lights",
+                rr.Points3D(
+                    [lt.pos for lt in lay.lights],
+                    radii=0.03,
+                    colors=[[255, 230, 50]],
+                    labels=["light"] * len(lay.lights),
+                ),
+                static=True,
+            )
+        for s in lay.sources:
+            pts = s.object_positions()
+            rec.log(
+                f"world/arena/sources/{s.name}",
+                rr.Points3D(np.column_stack([pts, np.zeros(len(pts))]), radii=0.01, colors=[[0, 200, 0]]),
+                static=True,
+            )
+        for grp in self.world.groups:
+            r = grp.rtype.body_radius
+            height = {"footbot": 0.147, "sbot": 0.1}.get(grp.rtype.name, 0.1)
+            for name in grp.names:
+                rec.log(
+                    f"{robot_path(name)}/body",
+                    rr.Cylinders3D(lengths=[height], radii=[r], centers=[[0, 0, height / 2]], fill_mode="solid"),
+                    static=True,
+                )
+                rec.log(
+                    f"{robot_path(name)}/heading",
+                    rr.Arrows3D(origins=[[0, 0, height]], vectors=[[1.3 * r, 0, 0]], colors=[[20, 20, 20]]),
+                    static=True,
+                )
+
+    # --- per sample --------------------------------------------------------------------------
+
+    def sample(
+        self,
+        t: float,
+        poses: np.ndarray,
+        states: np.ndarray,
+        metrics: dict[str, float],
+        senses: dict[str, dict[str, np.ndarray]] | None = None,
+    ) -> None:
+        """Buffer one sample; ``poses`` (N, 3), ``states`` (N,) int state indices, ``senses``
+        {group label: {sense: (n, ...) readings}}."""
+        self._t.append(t)
+        self._poses.append(poses.copy())
+        self._states.append(states.copy())
+        self._objects.append(self.world.object_positions())
+        self._metrics.append(dict(metrics))
+        if self.senses and senses is not None:
+            self._senses.append({(g, k): np.asarray(v, float).copy() for g, s in senses.items() for k, v in s.items()})
+        if len(self._t) >= FLUSH_SAMPLES:
+            self.flush()
+
+    def events(self, events: list[dict]) -> None:
+        """Send events (dicts with t, robot, kind, detail) to the text log."""
+        if not events:
+            return
+        times = np.array([e["t"] for e in events])
+        text = [f"{e['robot']}: {e['kind']}" + (f" ({e['detail']})" if e.get("detail") else "") for e in events]
+        self.rec.send_columns(
+            "events",
+            indexes=[rr.TimeColumn(TIMELINE, duration=times)],
+            columns=rr.TextLog.columns(text=text, level=["INFO"] * len(text)),
+        )
+
+    def flush(self) -> None:
+        if not self._t:
+            return
+        rec = self.rec
+        times = np.asarray(self._t)
+        idx = [rr.TimeColumn(TIMELINE, duration=times)]
+        poses = np.stack(self._poses)  # (T, N, 3)
+        states = np.stack(self._states)  # (T, N)
+        T = len(times)
+        H = len(self._history)
+        full = np.concatenate([np.asarray(self._history).reshape(H, len(self.names), 2), poses[:, :, :2]])
+        for i, name in enumerate(self.names):
+            p = poses[:, i]
+            trans = np.column_stack([p[:, :2], np.zeros(T)])
+            quat = np.column_stack([np.zeros(T), np.zeros(T), np.sin(p[:, 2] / 2), np.cos(p[:, 2] / 2)])  # xyzw
+            rec.send_columns(
+                robot_path(name), indexes=idx, columns=rr.Transform3D.columns(translation=trans, quaternion=quat)
+            )
+            st = states[:, i].astype(int)
+            group = self._group_of(i)
+            labels = [f"{name}: {group.controller.STATES[s] if s < len(group.controller.STATES) else s}" for s in st]
+            rec.send_columns(
+                f"{robot_path(name)}/body",
+                indexes=idx,
+                columns=rr.Cylinders3D.columns(colors=PALETTE[st % len(PALETTE)], labels=labels),
+            )
+            trail = full[:, i]
+            strips = [
+                np.column_stack(
+                    [
+                        trail[max(0, H + k - TRAIL_SAMPLES + 1) : H + k + 1],
+                        np.full(min(H + k + 1, TRAIL_SAMPLES), 0.005),
+                    ]
+                )
+                for k in range(T)
+            ]
+            rec.send_columns(f"world/trails/{name}", indexes=idx, columns=rr.LineStrips3D.columns(strips=strips))
+        objs = np.stack(self._objects)  # (T, M, 3)
+        if objs.shape[1]:
+            rec.send_columns(
+                "world/objects",
+                indexes=idx,
+                columns=rr.Points3D.columns(positions=objs.reshape(-1, 3)).partition([objs.shape[1]] * T),
+            )
+        for key in sorted({k for m in self._metrics for k in m}):
+            vals = np.array([m.get(key, np.nan) for m in self._metrics], dtype=float)
+            rec.send_columns(f"metrics/{key}", indexes=idx, columns=rr.Scalars.columns(scalars=vals))
+        if self._senses:
+            labels = {g.label: g for g in self.world.groups}
+            for label, key in self._senses[0]:
+                arr = np.stack([s[(label, key)] for s in self._senses])  # (T, n, ...)
+                for j, name in enumerate(labels[label].names):
+                    vals = arr[:, j].reshape(T, -1)
+                    rec.send_columns(
+                        f"{robot_path(name)}/senses/{key}",
+                        indexes=idx,
+                        columns=rr.Scalars.columns(scalars=vals.reshape(-1)).partition([vals.shape[1]] * T),
+                    )
+        self._history = list(full[-TRAIL_SAMPLES:])
+        self._t, self._poses, self._states, self._objects, self._metrics, self._senses = [], [], [], [], [], []
+
+    def _group_of(self, i: int):
+        for g in self.world.groups:
+            if g.robots[0] <= i <= g.robots[-1]:
+                return g
+        raise IndexError(i)
+
+    def video(self, path: Path, frame_times: list[float]) -> None:
+        """Log the MP4 as a video asset, its frames placed on the sim_time timeline."""
+        asset = rr.AssetVideo(path=str(path))
+        self.rec.log("video", asset, static=True)
+        stamps = asset.read_frame_timestamps_nanos()
+        n = min(len(stamps), len(frame_times))
+        self.rec.send_columns(
+            "video",
+            indexes=[rr.TimeColumn(TIMELINE, duration=np.asarray(frame_times[:n]))],
+            columns=rr.VideoFrameReference.columns_nanos(stamps[:n]),
+        )
+
+    def close(self) -> None:
+        self.flush()
+        self.rec.flush()
+        self.rec.disconnect()

@@ -1,0 +1,225 @@
+"""One run of a scenario, from a validated config to its output folder.
+
+Outputs are written into a hidden folder beside the target and moved into place only when the
+run has finished: an interrupted or failed run leaves nothing behind, and ``--force`` replaces
+an earlier result only with a complete one.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import sys
+import time
+from dataclasses import dataclass
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+from tqdm import tqdm
+
+from swarm_mj.config import Config
+from swarm_mj.world import World
+
+
+class OutputExists(ValueError):
+    """The output folder exists and is not empty (and --force was not given)."""
+
+
+@dataclass
+class RunOptions:
+    """How to run and what to write besides summary, metrics and trajectories."""
+
+    out: Path
+    record: bool = False
+    record_senses: bool = False
+    video: bool = False
+    video_fps: float = 5.0
+    video_size: tuple[int, int] = (640, 480)
+    video_window: tuple[float, float] | None = None
+    video_follow: str | None = None
+    force: bool = False
+    quiet: bool = False
+
+
+def package_versions() -> dict[str, str]:
+    out = {}
+    for name in ("swarm-mj", "mujoco", "numpy", "rerun-sdk", "pyarrow", "pandas", "mediapy"):
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    out["python"] = sys.version.split()[0]
+    return out
+
+
+def check_output_dir(out: Path, force: bool) -> None:
+    if out.exists() and (not out.is_dir() or any(out.iterdir())) and not force:
+        raise OutputExists(f"output folder {out} exists and is not empty (use --force to replace it)")
+
+
+class Sampler:
+    """Collects, every sample period, the scenario's metrics and every robot's pose."""
+
+    def __init__(self, world: World):
+        self.world = world
+        self.names = [n for g in world.groups for n in g.names]
+        self.state_names = [g.controller.STATES for g in world.groups for _ in g.names]
+        self.t: list[float] = []
+        self.metrics: list[dict[str, float]] = []
+        self.poses: list[np.ndarray] = []
+        self.odometry: list[np.ndarray] = []
+        self.states: list[np.ndarray] = []
+        self.carrying: list[np.ndarray] = []
+
+    def sample(self) -> tuple[np.ndarray, np.ndarray, dict[str, float]]:
+        w = self.world
+        poses = w.poses()
+        states = np.concatenate([g.controller.state for g in w.groups]).astype(int)
+        metrics = w.scenario.metrics(w)
+        self.t.append(w.time)
+        self.metrics.append(metrics)
+        self.poses.append(poses)
+        self.odometry.append(np.vstack([g.odometry for g in w.groups]))
+        self.states.append(states)
+        self.carrying.append(np.asarray(w.scenario.carrying(w), bool))
+        return poses, states, metrics
+
+    def metrics_frame(self) -> pd.DataFrame:
+        df = pd.DataFrame(self.metrics)
+        df.insert(0, "t", np.round(self.t, 9))
+        return df
+
+    def trajectories(self) -> pa.Table:
+        T, N = len(self.t), len(self.names)
+        poses, odom = np.stack(self.poses), np.stack(self.odometry)
+        states = np.stack(self.states)
+        state_text = np.array(
+            [
+                [self.state_names[i][s] if s < len(self.state_names[i]) else str(s) for i, s in enumerate(row)]
+                for row in states
+            ]
+        )
+        return pa.table(
+            {
+                "t": np.repeat(np.round(self.t, 9), N),
+                "robot": pa.array(np.tile(self.names, T)).dictionary_encode(),
+                "x": poses[:, :, 0].ravel(),
+                "y": poses[:, :, 1].ravel(),
+                "yaw": poses[:, :, 2].ravel(),
+                "odom_x": odom[:, :, 0].ravel(),
+                "odom_y": odom[:, :, 1].ravel(),
+                "odom_yaw": odom[:, :, 2].ravel(),
+                "state": pa.array(state_text.ravel()).dictionary_encode(),
+                "carrying": np.stack(self.carrying).ravel(),
+            }
+        )
+
+
+def run(config: Config, opts: RunOptions) -> dict:
+    """Run ``config`` and write its outputs to ``opts.out``; returns the summary."""
+    out = Path(opts.out)
+    check_output_dir(out, opts.force)
+    world = World(config)  # configuration errors surface before anything is written
+    run_cfg = config.run
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.parent / f".{out.name}.partial-{os.getpid()}"
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir()
+    recorder = video = None
+    try:
+        if opts.video:
+            from swarm_mj.render import VideoWriter
+
+            video = VideoWriter(
+                world, tmp / "video.mp4", opts.video_fps, opts.video_size, opts.video_window, opts.video_follow
+            )
+        if opts.record:
+            from swarm_mj.recorder import Recorder
+
+            recorder = Recorder(world, tmp / "recording.rrd", senses=opts.record_senses, with_video=opts.video)
+        sampler = Sampler(world)
+        ticks = round(run_cfg.duration / run_cfg.control_period)
+        per_sample = round(run_cfg.sample_period / run_cfg.control_period)
+        quiet = opts.quiet or not sys.stderr.isatty()
+        bar = tqdm(
+            total=round(run_cfg.duration, 6),
+            unit="sim s",
+            disable=quiet,
+            dynamic_ncols=True,
+            bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} sim s [{elapsed}<{remaining}{postfix}]",
+        )
+        t0 = time.perf_counter()
+
+        def take_sample() -> None:
+            poses, states, metrics = sampler.sample()
+            if recorder is not None:
+                recorder.sample(world.time, poses, states, metrics, world.senses_now())
+
+        take_sample()
+        if video is not None:
+            video.capture(world.time)
+        n_events = 0
+        for k in range(1, ticks + 1):
+            world.tick()
+            if video is not None:
+                video.capture(world.time)
+            if k % per_sample == 0 or k == ticks:
+                take_sample()
+                if recorder is not None and len(world.events) > n_events:
+                    recorder.events(world.events[n_events:])
+                    n_events = len(world.events)
+                if not quiet:
+                    wall = time.perf_counter() - t0
+                    bar.set_postfix_str(f"{world.time / max(wall, 1e-9):.1f}x real time")
+                    bar.update(world.time - bar.n)
+            if world.scenario.is_finished(world):
+                break
+        wall = time.perf_counter() - t0
+        bar.close()
+
+        sampler.metrics_frame().to_csv(tmp / "metrics.csv", index=False)
+        pq.write_table(sampler.trajectories(), tmp / "trajectories.parquet")
+        pd.DataFrame(world.events, columns=["t", "robot", "kind", "detail"]).to_csv(tmp / "events.csv", index=False)
+        if video is not None:
+            video.close()
+        if recorder is not None:
+            if video is not None:
+                recorder.video(tmp / "video.mp4", video.times)
+            recorder.close()
+        summary = {
+            "scenario": config.model_dump(mode="json"),
+            "seed": world.seed,
+            "versions": package_versions(),
+            "robots": world.n_robots,
+            "sim_seconds": world.time,
+            "wall_seconds": wall,
+            "real_time_factor": world.time / wall if wall > 0 else float("inf"),
+            "physics_steps": world.physics_steps,
+            "metrics": world.scenario.final_metrics(world),
+        }
+        (tmp / "summary.json").write_text(json.dumps(summary, indent=2, default=_json_default) + "\n")
+        if out.exists():
+            shutil.rmtree(out) if out.is_dir() else out.unlink()
+        os.replace(tmp, out)
+        return summary
+    except BaseException:
+        if video is not None:
+            try:
+                video.close()
+            except Exception:  # noqa: BLE001 - cleaning up after the real error
+                pass
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def _json_default(value):
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    raise TypeError(f"cannot write {type(value).__name__} to JSON")

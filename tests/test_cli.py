@@ -1,0 +1,262 @@
+"""The swarm-mj command: outputs, recordings read back, videos read back, bad input, interrupts."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from swarm_mj.cli import main
+
+ROOT = Path(__file__).resolve().parent.parent
+EXAMPLE = ROOT / "runs" / "examples" / "footbots.toml"
+
+
+def cli(*args: str) -> int:
+    with pytest.raises(SystemExit) as exc:
+        main([str(a) for a in args])
+    return exc.value.code
+
+
+def _write(tmp_path: Path, text: str) -> Path:
+    path = tmp_path / "scenario.toml"
+    path.write_text(text)
+    return path
+
+
+MINIMAL = """
+[run]
+duration = 3.0
+sample_period = 0.5
+[arena]
+size = [2.0, 2.0]
+[[swarm]]
+robot = "footbot"
+count = 3
+start_zone = "arena"
+params = { left = 0.1, right = 0.12 }
+"""
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("run") / "out"
+    assert (
+        cli(
+            "run",
+            EXAMPLE,
+            "--out",
+            out,
+            "--quiet",
+            "--record",
+            "--video",
+            "--video-fps",
+            "2",
+            "--video-size",
+            "320x240",
+        )
+        == 0
+    )
+    return out
+
+
+def test_run_writes_every_file(recorded):
+    for name in ("summary.json", "metrics.csv", "trajectories.parquet", "events.csv", "recording.rrd", "video.mp4"):
+        assert (recorded / name).is_file(), name
+    summary = json.loads((recorded / "summary.json").read_text())
+    for key in (
+        "scenario",
+        "seed",
+        "versions",
+        "sim_seconds",
+        "wall_seconds",
+        "real_time_factor",
+        "physics_steps",
+        "metrics",
+    ):
+        assert key in summary, key
+    assert summary["sim_seconds"] == pytest.approx(30.0)
+    assert summary["physics_steps"] == 3000
+    assert summary["versions"]["mujoco"] == "4.0.1"
+    metrics = pd.read_csv(recorded / "metrics.csv")
+    assert metrics.columns[0] == "t"
+    assert abs(len(metrics) - 30.0 / 0.5) <= 1
+    traj = pd.read_parquet(recorded / "trajectories.parquet")
+    assert list(traj.columns) == ["t", "robot", "x", "y", "yaw", "odom_x", "odom_y", "odom_yaw", "state", "carrying"]
+    assert len(traj) == len(metrics) * 10
+    assert not list(recorded.parent.glob(".*partial*"))
+
+
+def test_recording_holds_the_trajectories(recorded):
+    import rerun.chunk as rc
+
+    traj = pd.read_parquet(recorded / "trajectories.parquet")
+    store = rc.RrdReader(recorded / "recording.rrd").stream().collect()
+    df = store.reader("sim_time", contents="/world/robots/**").to_pandas()
+    robots = sorted(traj.robot.unique())
+    assert len(robots) == 10
+    times = df["sim_time"].dt.total_seconds().to_numpy()
+    for name in robots:
+        col = f"/world/robots/{name}:Transform3D:translation"
+        quat = f"/world/robots/{name}:Transform3D:quaternion"
+        assert col in df.columns, f"no pose entity for {name}"
+        rows = df[col].notna().to_numpy()
+        xyz = np.stack([np.stack(v).reshape(3) for v in df.loc[rows, col]])
+        q = np.stack([np.stack(v).reshape(4) for v in df.loc[rows, quat]])
+        mine = traj[traj.robot == name].sort_values("t")
+        np.testing.assert_allclose(times[rows], mine.t.to_numpy(), atol=1e-6)
+        np.testing.assert_allclose(xyz[:, :2], mine[["x", "y"]].to_numpy(), atol=1e-5)
+        yaw = 2 * np.arctan2(q[:, 2], q[:, 3])
+        np.testing.assert_allclose(np.angle(np.exp(1j * (yaw - mine.yaw.to_numpy()))), 0, atol=1e-5)
+
+
+def _read_video(path: Path) -> tuple[list[np.ndarray], dict]:
+    import imageio_ffmpeg
+
+    reader = imageio_ffmpeg.read_frames(str(path))
+    meta = next(reader)
+    w, h = meta["size"]
+    return [np.frombuffer(f, np.uint8).reshape(h, w, 3) for f in reader], meta
+
+
+def test_video_reads_back(recorded):
+    frames, meta = _read_video(recorded / "video.mp4")
+    assert meta["size"] == (320, 240)
+    assert abs(len(frames) - 30.0 * 2) <= 1
+    assert all(f.std() > 10 for f in frames), "blank frame"
+    diffs = [np.abs(a.astype(int) - b).mean() for a, b in zip(frames[::10], frames[10::10], strict=False)]
+    assert min(diffs) > 0.05, "frames do not change"
+
+
+def test_video_window_and_follow(tmp_path):
+    out = tmp_path / "out"
+    assert (
+        cli(
+            "run",
+            _write(tmp_path, MINIMAL),
+            "--out",
+            out,
+            "--quiet",
+            "--video",
+            "--video-fps",
+            "4",
+            "--video-window",
+            "1:2",
+            "--video-follow",
+            "footbot_001",
+            "--video-size",
+            "160x120",
+        )
+        == 0
+    )
+    frames, meta = _read_video(out / "video.mp4")
+    assert abs(len(frames) - 4) <= 1 and meta["size"] == (160, 120)
+
+
+def test_same_seed_same_trajectories(tmp_path):
+    scenario = _write(tmp_path, MINIMAL.replace("[[swarm]]", "[[swarm]]\ndrift_sigma = 0.0134"))
+    for name in ("a", "b"):
+        assert cli("run", scenario, "--out", tmp_path / name, "--quiet", "--seed", "7") == 0
+    a = pd.read_parquet(tmp_path / "a" / "trajectories.parquet")
+    b = pd.read_parquet(tmp_path / "b" / "trajectories.parquet")
+    pd.testing.assert_frame_equal(a, b)
+    assert cli("run", scenario, "--out", tmp_path / "c", "--quiet", "--seed", "8") == 0
+    c = pd.read_parquet(tmp_path / "c" / "trajectories.parquet")
+    assert not np.allclose(a.x.to_numpy(), c.x.to_numpy())
+
+
+def test_overrides(tmp_path):
+    out = tmp_path / "out"
+    assert (
+        cli(
+            "run",
+            _write(tmp_path, MINIMAL),
+            "--out",
+            out,
+            "--quiet",
+            "--duration",
+            "1",
+            "--set",
+            "swarm.0.count=2",
+            "--set",
+            "run.sample_period=0.2",
+        )
+        == 0
+    )
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["robots"] == 2 and summary["scenario"]["run"]["sample_period"] == 0.2
+
+
+@pytest.mark.parametrize(
+    "text,args,message",
+    [
+        ("[run\nduration = 3", [], "not valid TOML"),
+        (
+            MINIMAL.replace("duration = 3.0", "durration = 3.0"),
+            [],
+            "run.durration: unknown key; did you mean 'run.duration'",
+        ),
+        (MINIMAL, ["--set", "run.physics_dt=-1"], "run.physics_dt: Input should be greater than 0"),
+        (MINIMAL.replace("size = [2.0, 2.0]", 'preset = "pini2031"'), [], "arena.preset = 'pini2031' is not a preset"),
+        (MINIMAL.replace('robot = "footbot"', 'robot = "kilobot"'), [], "robot = 'kilobot' is not a robot"),
+        (MINIMAL, ["--set", "swarm.0.count=400"], "do not fit"),
+        (MINIMAL, ["--set", "swarm.0.controller=nope"], "unknown controller 'nope'"),
+        (MINIMAL, ["--set", "swarm.3.count=1"], "swarm.3 needs an index below 1"),
+    ],
+)
+def test_bad_input_exits_2_and_leaves_nothing(tmp_path, capsys, text, args, message):
+    out = tmp_path / "out"
+    assert cli("run", _write(tmp_path, text), "--out", out, "--quiet", *args) == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists()
+    assert [p.name for p in tmp_path.iterdir()] == ["scenario.toml"]
+
+
+def test_existing_output_needs_force(tmp_path, capsys):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "keep.txt").write_text("finished results")
+    scenario = _write(tmp_path, MINIMAL)
+    assert cli("run", scenario, "--out", out, "--quiet") == 2
+    assert "exists and is not empty" in capsys.readouterr().err
+    assert (out / "keep.txt").read_text() == "finished results"
+    assert cli("run", scenario, "--out", out, "--quiet", "--force") == 0
+    assert (out / "summary.json").is_file() and not (out / "keep.txt").exists()
+
+
+def test_sigint_leaves_no_output(tmp_path):
+    out = tmp_path / "out"
+    scenario = _write(tmp_path, MINIMAL.replace("duration = 3.0", "duration = 100000.0"))
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "swarm_mj.cli", "run", str(scenario), "--out", str(out), "--quiet"],
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
+    deadline = time.monotonic() + 120
+    while not list(tmp_path.glob(".out.partial-*")) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert list(tmp_path.glob(".out.partial-*")), "the run never started"
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode != 0
+    assert "interrupted" in err
+    assert not out.exists()
+    assert not list(tmp_path.glob(".out.partial-*"))
+
+
+def test_view_without_display(recorded, capsys, monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert cli("view", recorded / "recording.rrd") == 0
+    assert "recording.rrd" in capsys.readouterr().out
