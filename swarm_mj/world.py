@@ -23,6 +23,8 @@ from swarm_mj.gripper import Grippers
 from swarm_mj.robots import RobotType, object_spec, robot_spec, robot_type, yaw_quat
 from swarm_mj.scenarios import Scenario, scenario_class
 
+#: Colour of an LED ring whose LEDs are off (RGBA).
+RING_OFF = np.array([0.9, 0.9, 0.9, 0.3])
 #: Free space kept between robots (and objects) when placing them, m.
 PLACEMENT_CLEARANCE = 0.02
 
@@ -44,6 +46,7 @@ class Group:
     qpos_adr: np.ndarray
     dof_adr: np.ndarray
     led_geoms: np.ndarray
+    ring_geoms: np.ndarray
     drive: actuation.TrackDrive
     controller: Controller
     rng_drift: np.random.Generator
@@ -257,6 +260,7 @@ class World:
                     qpos_adr=np.array([m.jnt_qposadr[m.body_jntadr[b]] for b in body], dtype=int),
                     dof_adr=np.array([m.jnt_dofadr[m.body_jntadr[b]] for b in body], dtype=int),
                     led_geoms=leds,
+                    ring_geoms=np.array([m.geom(f"{n}/turret").id for n in names], dtype=int),
                     drive=actuation.TrackDrive(m, sw.fidelity, rtype.wheel_separation, left, right, acts),
                     controller=controller,
                     rng_drift=seeding.stream(self.seed, f"drift/{gi}"),
@@ -295,6 +299,7 @@ class World:
             g.grip_result = np.full(g.n, GRIP_NONE, dtype=np.int8)
             g.led_rgb = np.zeros((g.n, 3))
             m.geom_rgba[g.led_geoms, :3] = 0.0
+            m.geom_rgba[g.ring_geoms] = RING_OFF
             g.controller.reset(None)
             g.drive.apply(d, np.zeros(g.n), np.zeros(g.n))
             g.command = None
@@ -402,6 +407,11 @@ class World:
         if cmd.leds is not None:
             group.led_rgb[:] = np.broadcast_to(cmd.leds, (n, 3))
             self.model.geom_rgba[group.led_geoms, :3] = group.led_rgb[:, None, :]
+            # the translucent ring glows in the LEDs' colour (what a render shows of the LEDs)
+            lit = group.led_rgb.max(axis=1) > 0
+            self.model.geom_rgba[group.ring_geoms] = np.where(
+                lit[:, None], np.column_stack([group.led_rgb, np.full(n, 0.85)]), RING_OFF
+            )
         if cmd.odometry_reset is not None and np.any(cmd.odometry_reset):
             group.odometry[np.asarray(cmd.odometry_reset, bool)] = 0.0
         vmax = group.rtype.max_speed

@@ -34,7 +34,7 @@
           mass="0.01"/>
       </default>
       <default class="led">
-        <geom type="sphere" size="0.007" group="2" contype="0" conaffinity="0" density="0" rgba="0 0 0 1"/>
+        <geom type="sphere" size="0.009" group="2" contype="0" conaffinity="0" density="0" rgba="0 0 0 1"/>
       </default>
       <default class="ir">
         <site type="sphere" size="0.004" group="4" rgba="1 0.2 0.2 0.5"/>
@@ -53,7 +53,7 @@
       <!-- chassis: one collision cylinder, 1.6 kg of the 1.8 kg -->
       <geom name="chassis" class="collision" type="cylinder" size="0.085 0.0685" pos="0 0 0.0785" mass="1.6"/>
       <geom name="chassis_visual" class="visual" type="cylinder" size="0.085 0.0685" pos="0 0 0.0785"
-        rgba="0.75 0.75 0.78 1"/>
+        rgba="0.45 0.45 0.5 1"/>
       <!-- treels: per side a track (capsule along x) -->
       <geom name="track_left" class="track" fromto="-0.01 0.07 0.029 0.01 0.07 0.029"/>
       <geom name="track_right" class="track" fromto="-0.01 -0.07 0.029 0.01 -0.07 0.029"/>
@@ -64,20 +64,20 @@
       <geom name="caster_front" class="caster" pos="0.06 0 0.008"/>
       <geom name="caster_back" class="caster" pos="-0.06 0 0.008"/>
       <!-- turret ring with the LEDs, camera tube and beacon -->
-      <geom name="turret" class="visual" type="cylinder" size="0.08 0.01" pos="0 0 0.125" rgba="0.9 0.9 0.9 0.6"/>
-      <geom name="led_00" class="led" pos="0.0753 0.0202 0.125"/>
-      <geom name="led_01" class="led" pos="0.0552 0.0552 0.125"/>
-      <geom name="led_02" class="led" pos="0.0202 0.0753 0.125"/>
-      <geom name="led_03" class="led" pos="-0.0202 0.0753 0.125"/>
-      <geom name="led_04" class="led" pos="-0.0552 0.0552 0.125"/>
-      <geom name="led_05" class="led" pos="-0.0753 0.0202 0.125"/>
-      <geom name="led_06" class="led" pos="-0.0753 -0.0202 0.125"/>
-      <geom name="led_07" class="led" pos="-0.0552 -0.0552 0.125"/>
-      <geom name="led_08" class="led" pos="-0.0202 -0.0753 0.125"/>
-      <geom name="led_09" class="led" pos="0.0202 -0.0753 0.125"/>
-      <geom name="led_10" class="led" pos="0.0552 -0.0552 0.125"/>
-      <geom name="led_11" class="led" pos="0.0753 -0.0202 0.125"/>
-      <geom name="camera_tube" class="visual" type="cylinder" size="0.03 0.07" pos="0 0 0.207" rgba="0.8 0.9 1 0.3"/>
+      <geom name="turret" class="visual" type="cylinder" size="0.08 0.008" pos="0 0 0.155" rgba="0.9 0.9 0.9 0.3"/>
+      <geom name="led_00" class="led" pos="0.0802 0.0215 0.155"/>
+      <geom name="led_01" class="led" pos="0.0587 0.0587 0.155"/>
+      <geom name="led_02" class="led" pos="0.0215 0.0802 0.155"/>
+      <geom name="led_03" class="led" pos="-0.0215 0.0802 0.155"/>
+      <geom name="led_04" class="led" pos="-0.0587 0.0587 0.155"/>
+      <geom name="led_05" class="led" pos="-0.0802 0.0215 0.155"/>
+      <geom name="led_06" class="led" pos="-0.0802 -0.0215 0.155"/>
+      <geom name="led_07" class="led" pos="-0.0587 -0.0587 0.155"/>
+      <geom name="led_08" class="led" pos="-0.0215 -0.0802 0.155"/>
+      <geom name="led_09" class="led" pos="0.0215 -0.0802 0.155"/>
+      <geom name="led_10" class="led" pos="0.0587 -0.0587 0.155"/>
+      <geom name="led_11" class="led" pos="0.0802 -0.0215 0.155"/>
+      <geom name="camera_tube" class="visual" type="cylinder" size="0.03 0.06" pos="0 0 0.223" rgba="0.8 0.9 1 0.3"/>
       <geom name="beacon" class="led" type="cylinder" size="0.02 0.006" pos="0 0 0.283"/>
       <site name="omni_camera" pos="0 0 0.28" size="0.01" group="4"/>
       <!-- gripper on the front of the turret: two jaws, held objects weld to the body at "gripper" -->

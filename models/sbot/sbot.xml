@@ -30,7 +30,7 @@
           mass="0.005"/>
       </default>
       <default class="led">
-        <geom type="sphere" size="0.005" group="2" contype="0" conaffinity="0" density="0" rgba="0 0 0 1"/>
+        <geom type="sphere" size="0.007" group="2" contype="0" conaffinity="0" density="0" rgba="0 0 0 1"/>
       </default>
       <default class="ir">
         <site type="sphere" size="0.003" group="4" rgba="1 0.2 0.2 0.5"/>
@@ -47,7 +47,7 @@
       <site name="base" size="0.004" group="4"/>
       <geom name="chassis" class="collision" type="cylinder" size="0.058 0.045" pos="0 0 0.055" mass="0.52"/>
       <geom name="chassis_visual" class="visual" type="cylinder" size="0.058 0.045" pos="0 0 0.055"
-        rgba="0.7 0.7 0.72 1"/>
+        rgba="0.45 0.45 0.5 1"/>
       <!-- treels: per side a track and a wheel beside it, driven together. Each geom's z axis points
            backward (fromto runs back to front), so surfacevel[2] = v moves the contact surface
            backward at v and drives the robot forward at v. The wheel is a (near-spherical) ellipsoid:
@@ -68,16 +68,16 @@
       <geom name="caster_front" class="caster" pos="0.045 0 0.006"/>
       <geom name="caster_back" class="caster" pos="-0.045 0 0.006"/>
       <!-- turret: transparent LED ring, camera tube -->
-      <geom name="turret" class="visual" type="cylinder" size="0.06 0.008" pos="0 0 0.085" rgba="0.9 0.9 0.9 0.5"/>
-      <geom name="led_00" class="led" pos="0.0517 0.0214 0.085"/>
-      <geom name="led_01" class="led" pos="0.0214 0.0517 0.085"/>
-      <geom name="led_02" class="led" pos="-0.0214 0.0517 0.085"/>
-      <geom name="led_03" class="led" pos="-0.0517 0.0214 0.085"/>
-      <geom name="led_04" class="led" pos="-0.0517 -0.0214 0.085"/>
-      <geom name="led_05" class="led" pos="-0.0214 -0.0517 0.085"/>
-      <geom name="led_06" class="led" pos="0.0214 -0.0517 0.085"/>
-      <geom name="led_07" class="led" pos="0.0517 -0.0214 0.085"/>
-      <geom name="camera_tube" class="visual" type="cylinder" size="0.02 0.05" pos="0 0 0.143" rgba="0.8 0.9 1 0.3"/>
+      <geom name="turret" class="visual" type="cylinder" size="0.06 0.008" pos="0 0 0.108" rgba="0.9 0.9 0.9 0.3"/>
+      <geom name="led_00" class="led" pos="0.0545 0.0226 0.108"/>
+      <geom name="led_01" class="led" pos="0.0226 0.0545 0.108"/>
+      <geom name="led_02" class="led" pos="-0.0226 0.0545 0.108"/>
+      <geom name="led_03" class="led" pos="-0.0545 0.0226 0.108"/>
+      <geom name="led_04" class="led" pos="-0.0545 -0.0226 0.108"/>
+      <geom name="led_05" class="led" pos="-0.0226 -0.0545 0.108"/>
+      <geom name="led_06" class="led" pos="0.0226 -0.0545 0.108"/>
+      <geom name="led_07" class="led" pos="0.0545 -0.0226 0.108"/>
+      <geom name="camera_tube" class="visual" type="cylinder" size="0.02 0.037" pos="0 0 0.153" rgba="0.8 0.9 1 0.3"/>
       <site name="omni_camera" pos="0 0 0.19" size="0.008" group="4"/>
       <geom name="gripper_jaw_upper" class="visual" type="box" size="0.01 0.012 0.003" pos="0.068 0 0.048"
         rgba="0.8 0.1 0.1 1"/>
