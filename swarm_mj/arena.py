@@ -65,6 +65,23 @@ class Source:
 
 
 @dataclass(frozen=True)
+class Wall:
+    """An interior wall: a box along the segment start -> end."""
+
+    start: tuple[float, float]
+    end: tuple[float, float]
+    thickness: float = 0.05
+    height: float = 0.2
+
+    def corners(self) -> np.ndarray:
+        """(4, 2) corners of the wall's footprint, in order round it."""
+        a, b = np.asarray(self.start, float), np.asarray(self.end, float)
+        d = b - a
+        n = np.array([-d[1], d[0]]) / np.linalg.norm(d) * self.thickness / 2
+        return np.array([a + n, b + n, b - n, a - n])
+
+
+@dataclass(frozen=True)
 class ArenaLayout:
     """Everything an arena is made of. ``floor_grey`` is the level outside every zone."""
 
@@ -72,6 +89,7 @@ class ArenaLayout:
     zones: tuple[Zone, ...] = ()
     lights: tuple[Light, ...] = ()
     sources: tuple[Source, ...] = ()
+    walls: tuple[Wall, ...] = ()
     floor_grey: float = 1.0
     wall_height: float = 0.2
     wall_thickness: float = 0.05
@@ -94,6 +112,13 @@ class ArenaLayout:
             pts = s.object_positions()
             if np.any(pts < 0) or np.any(pts[:, 0] > w) or np.any(pts[:, 1] > h):
                 raise ValueError(f"arena source {s.name!r} at {list(s.pos)}: its objects fall outside the arena")
+        for i, wall in enumerate(self.walls):
+            pts = np.array([wall.start, wall.end])
+            if np.any(pts < 0) or np.any(pts[:, 0] > w) or np.any(pts[:, 1] > h) or np.allclose(*pts):
+                raise ValueError(
+                    f"arena wall {i}: start {list(wall.start)} and end {list(wall.end)} must be distinct "
+                    f"points inside the {w} x {h} m arena"
+                )
         names = [z.name for z in self.zones]
         if len(set(names)) != len(names):
             raise ValueError(f"arena zones have duplicate names: {names}")
@@ -105,6 +130,21 @@ class ArenaLayout:
         if name == "arena":
             return Zone("arena", (0.0, 0.0, *self.size), self.floor_grey)
         raise KeyError(f"no zone named {name!r}; zones: {', '.join(['arena'] + [z.name for z in self.zones])}")
+
+    def wall_segments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Walls as segments for sensing: (S, 2) starts, (S, 2) ends, (S,) heights, m.
+
+        The boundary walls contribute their inner faces, interior walls their four sides.
+        """
+        w, h = self.size
+        corners = [np.array([[0.0, 0.0], [w, 0.0], [w, h], [0.0, h]])]
+        heights = [np.full(4, self.wall_height)]
+        for wall in self.walls:
+            corners.append(wall.corners())
+            heights.append(np.full(4, wall.height))
+        a = np.vstack(corners)
+        b = np.vstack([np.roll(c, -1, axis=0) for c in corners])
+        return a, b, np.concatenate(heights)
 
     def grey_at(self, xy: np.ndarray) -> np.ndarray:
         """Grey level of the floor at points (..., 2): the last zone containing a point wins."""
@@ -166,6 +206,20 @@ def build_arena(layout: ArenaLayout) -> mujoco.MjSpec:
             contype=BODY_BIT,
             conaffinity=BODY_BIT,
         )
+    for i, wall in enumerate(layout.walls):
+        a, b = np.asarray(wall.start, float), np.asarray(wall.end, float)
+        d = b - a
+        yaw = np.arctan2(d[1], d[0])
+        wb.add_geom(
+            name=f"wall_{i}",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[np.linalg.norm(d) / 2, wall.thickness / 2, wall.height / 2],
+            pos=[*(a + b) / 2, wall.height / 2],
+            quat=[np.cos(yaw / 2), 0, 0, np.sin(yaw / 2)],
+            rgba=[0.45, 0.3, 0.2, 1],
+            contype=BODY_BIT,
+            conaffinity=BODY_BIT,
+        )
     for i, light in enumerate(layout.lights):
         wb.add_light(
             name=f"light_{i}", pos=list(light.pos), dir=[0, 0, -1], diffuse=[0.1, 0.1, 0.08], specular=[0.0, 0.0, 0.0]
@@ -203,21 +257,22 @@ BRUTSCHY_GREY = {"source": 0.5, "nest": 0.5, "interface": 0.0, "harvest": 1.0, "
 def brutschy2012(harvest_length: float, width: float = 4.5, height: float = 2.0) -> ArenaLayout:
     """Brutschy 2012 simulation arena: source strip at x = 0, nest strip at x = width.
 
-    The task interface (0.5 m, black) is centred on the border between the harvest area
-    (source side, ``harvest_length`` long) and the store area (nest side); source and nest are
-    0.3 m grey strips; the harvest area is white, the store area light grey; a light above the
-    nest marks it.
+    The task interface (0.5 m, black) is centred on the border between the harvest side
+    (``harvest_length`` from the source wall) and the store side; source and nest are 0.3 m grey
+    strips at the two ends; the harvest area is white, the store area light grey; a light above
+    the nest marks it. Zones do not overlap: "harvest" and "store" are the areas between the
+    strips and the interface.
     """
     strip, iface = 0.3, 0.5
     ix = harvest_length
     if not strip + iface / 2 <= ix <= width - strip - iface / 2:
         raise ValueError(f"harvest_length = {harvest_length}: must leave room for the source, nest and interface")
     zones = (
-        Zone("harvest", (0.0, 0.0, ix, height), BRUTSCHY_GREY["harvest"]),
-        Zone("store", (ix, 0.0, width, height), BRUTSCHY_GREY["store"]),
         Zone("source", (0.0, 0.0, strip, height), BRUTSCHY_GREY["source"]),
-        Zone("nest", (width - strip, 0.0, width, height), BRUTSCHY_GREY["nest"]),
+        Zone("harvest", (strip, 0.0, ix - iface / 2, height), BRUTSCHY_GREY["harvest"]),
         Zone("interface", (ix - iface / 2, 0.0, ix + iface / 2, height), BRUTSCHY_GREY["interface"]),
+        Zone("store", (ix + iface / 2, 0.0, width - strip, height), BRUTSCHY_GREY["store"]),
+        Zone("nest", (width - strip, 0.0, width, height), BRUTSCHY_GREY["nest"]),
     )
     store_length = width - harvest_length
     return ArenaLayout(

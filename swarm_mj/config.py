@@ -79,12 +79,20 @@ class SourceConfig(_Strict):
         return self
 
 
+class WallConfig(_Strict):
+    start: tuple[float, float]
+    end: tuple[float, float]
+    thickness: float = Field(0.05, gt=0, le=1.0)
+    height: float = Field(0.2, gt=0, le=5.0)
+
+
 class ArenaConfig(_Strict):
     preset: str | None = None
     size: tuple[float, float] | None = None
     zones: list[ZoneConfig] = []
     lights: list[LightConfig] = []
     sources: list[SourceConfig] = []
+    walls: list[WallConfig] = []
     floor_grey: float = Field(1.0, ge=0.0, le=1.0)
     source_distance: float | None = Field(None, gt=0, description="Pini presets: D, metres")
 
@@ -119,11 +127,48 @@ class ArenaConfig(_Strict):
             lights=base.lights + tuple(arena_mod.Light(lt.pos, lt.intensity) for lt in self.lights),
             sources=base.sources
             + tuple(arena_mod.Source(s.name, s.pos, s.count, s.spacing, s.object) for s in self.sources),
+            walls=base.walls + tuple(arena_mod.Wall(w.start, w.end, w.thickness, w.height) for w in self.walls),
             floor_grey=base.floor_grey,
             wall_height=base.wall_height,
             wall_thickness=base.wall_thickness,
             params=base.params,
         )
+
+
+NOISE_PRESETS: dict[str, dict[str, float]] = {
+    # relative uniform noise on proximity, light, ground and camera distance; gaussian camera distance (m)
+    "none": {"proximity": 0.0, "light": 0.0, "ground": 0.0, "camera_distance": 0.0, "camera_distance_sd": 0.0},
+    # Brutschy 2012, Sect. 4.4: 10 % uniform noise on the sensor readings
+    "brutschy2012": {"proximity": 0.1, "light": 0.1, "ground": 0.1, "camera_distance": 0.1, "camera_distance_sd": 0.0},
+    # Pini 2013, Sect. 4.3: +-5 % on ground, light and proximity; N(0, 0.02 m) on camera distances
+    "pini2013": {"proximity": 0.05, "light": 0.05, "ground": 0.05, "camera_distance": 0.0, "camera_distance_sd": 0.02},
+}
+
+
+class SensorConfig(_Strict):
+    """A swarm's senses. ``noise`` picks a preset; the other noise keys override it."""
+
+    noise: str = "none"
+    proximity: float | None = Field(None, ge=0.0, le=1.0, description="uniform relative noise")
+    light: float | None = Field(None, ge=0.0, le=1.0)
+    ground: float | None = Field(None, ge=0.0, le=1.0)
+    camera_distance: float | None = Field(None, ge=0.0, le=1.0)
+    camera_distance_sd: float | None = Field(None, ge=0.0, le=1.0, description="gaussian noise, m")
+    camera_range: float | None = Field(None, gt=0.0, le=20.0, description="m; default: the robot's")
+    max_blobs: int = Field(16, ge=1, le=256)
+
+    @model_validator(mode="after")
+    def _preset(self) -> SensorConfig:
+        if self.noise not in NOISE_PRESETS:
+            raise ValueError(f"noise = {self.noise!r} is not a preset; allowed: {', '.join(NOISE_PRESETS)}")
+        return self
+
+    def noise_levels(self) -> dict[str, float]:
+        levels = dict(NOISE_PRESETS[self.noise])
+        for key in levels:
+            if getattr(self, key) is not None:
+                levels[key] = getattr(self, key)
+        return levels
 
 
 class SwarmConfig(_Strict):
@@ -137,6 +182,7 @@ class SwarmConfig(_Strict):
     drift_sigma: float = Field(0.0, ge=0.0, le=1.0, description="Rayleigh sigma of the drift mu")
     drift_mu: float | None = Field(None, ge=-1.0, le=1.0, description="fixed drift mu (calibration)")
     params: dict[str, Any] = {}
+    sensors: SensorConfig = SensorConfig()
 
     @model_validator(mode="after")
     def _check(self) -> SwarmConfig:

@@ -7,12 +7,13 @@ never receives world positions, other robots' state or the arena: only the ``Obs
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from swarm_mj.robots import RobotType
+from swarm_mj.sensors import Blobs
 
 #: Result codes of the last gripper request, per robot (``Observation.grip_result``).
 GRIP_NONE, GRIP_OK, GRIP_NOTHING_IN_REACH = 0, 1, -1
@@ -30,7 +31,11 @@ class Observation:
             (GRIP_OK, GRIP_NOTHING_IN_REACH, or GRIP_NONE when none was made).
         odometry: (n, 3) float, pose estimate (x m, y m, yaw rad) integrated from the commanded
             track speeds since the robot's last odometry reset, in the frame of that reset.
-        senses: named sensor arrays added by the sensor layer (proximity, light, ground, camera).
+        proximity: (n, n_ir) float, distance seen by each IR sensor, m; the range when nothing.
+        light: (n, n_ir) float, light intensity at each sensor, in [0, 1].
+        ground: (n, n_ground) float, grey level under each ground sensor (0 black, 1 white).
+        blobs: camera blobs (distance m, bearing rad, colour RGB, valid), nearest first.
+    See ``swarm_mj.sensors`` for the conventions and noise.
     """
 
     t: float
@@ -38,7 +43,10 @@ class Observation:
     holding: np.ndarray
     grip_result: np.ndarray
     odometry: np.ndarray
-    senses: dict[str, Any] = field(default_factory=dict)
+    proximity: np.ndarray
+    light: np.ndarray
+    ground: np.ndarray
+    blobs: Blobs
 
     @property
     def n(self) -> int:

@@ -75,6 +75,12 @@ class RobotType:
         track_geoms: names of the left and right moving-surface geoms (s-bot: track and wheel).
         n_proximity: number of IR sensors (sites ``ir_00``...).
         n_leds: number of ring LEDs (geoms ``led_00``...).
+        height: top of the robot (occludes light and camera sight lines), m.
+        ir_pos: (n_proximity, 3) IR/light sensor positions in the robot frame, m.
+        ir_dir: (n_proximity, 2) their horizontal viewing directions (unit).
+        ground_pos: (n_ground, 2) ground sensor positions in the robot frame, m.
+        camera_height: height of the omnidirectional camera, m.
+        led_height: height of the LED ring, m.
     """
 
     name: str
@@ -90,6 +96,21 @@ class RobotType:
     track_geoms: tuple[tuple[str, ...], tuple[str, ...]]
     n_proximity: int
     n_leds: int
+    height: float
+    ir_pos: np.ndarray
+    ir_dir: np.ndarray
+    ground_pos: np.ndarray
+    camera_height: float
+    led_height: float
+
+    @property
+    def proximity_angles(self) -> np.ndarray:
+        """(n_proximity,) bearing of each IR sensor in the robot frame, rad (CCW from forward)."""
+        return np.arctan2(self.ir_dir[:, 1], self.ir_dir[:, 0])
+
+    @property
+    def n_ground(self) -> int:
+        return len(self.ground_pos)
 
     @property
     def path(self) -> Path:
@@ -123,6 +144,11 @@ def robot_type(name: str) -> RobotType:
     if not sides[0] or not sides[1]:
         raise ValueError(f"model {path} needs geoms track_left and track_right")
     sites = [model.site(i).name for i in range(model.nsite)]
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    ir = sorted(s for s in sites if s.startswith("ir_"))
+    ground = sorted(s for s in sites if s.startswith("ground_"))
+    ir_dir = np.array([data.site(s).xmat.reshape(3, 3)[:2, 2] for s in ir]).reshape(-1, 2)
     return RobotType(
         name=name,
         root=root.name,
@@ -135,8 +161,14 @@ def robot_type(name: str) -> RobotType:
         mass=float(model.body_subtreemass[body.id]),
         yaw_inertia=float(body.inertia[2] + 0.0),
         track_geoms=sides,  # type: ignore[arg-type]
-        n_proximity=sum(s.startswith("ir_") for s in sites),
+        n_proximity=len(ir),
         n_leds=sum(g.startswith("led_") for g in geoms),
+        height=_numeric(spec, "height", path),
+        ir_pos=np.array([data.site(s).xpos for s in ir]).reshape(-1, 3),
+        ir_dir=ir_dir / np.linalg.norm(ir_dir, axis=1, keepdims=True),
+        ground_pos=np.array([data.site(s).xpos[:2] for s in ground]).reshape(-1, 2),
+        camera_height=float(data.site("omni_camera").xpos[2]),
+        led_height=float(data.geom("led_00").xpos[2]) if any(g == "led_00" for g in geoms) else 0.0,
     )
 
 

@@ -19,9 +19,11 @@ from swarm_mj import actuation, odometry, seeding
 from swarm_mj.arena import ArenaLayout, build_arena
 from swarm_mj.config import Config, SwarmConfig
 from swarm_mj.control import GRIP_NONE, Command, Controller, Observation
+from swarm_mj.geometry import Shapes
 from swarm_mj.gripper import Grippers
 from swarm_mj.robots import RobotType, object_spec, robot_spec, robot_type, yaw_quat
 from swarm_mj.scenarios import Scenario, scenario_class
+from swarm_mj.sensors import GroupSenses, proximity_mujoco
 
 #: Colour of an LED ring whose LEDs are off (RGBA).
 RING_OFF = np.array([0.9, 0.9, 0.9, 0.3])
@@ -49,6 +51,8 @@ class Group:
     ring_geoms: np.ndarray
     drive: actuation.TrackDrive
     controller: Controller
+    senses: GroupSenses
+    rangefinders: np.ndarray
     rng_drift: np.random.Generator
     mu: np.ndarray = field(default=None)  # type: ignore[assignment]
     odometry: np.ndarray = field(default=None)  # type: ignore[assignment]
@@ -83,6 +87,8 @@ class Objects:
     qpos_adr: np.ndarray
     dof_adr: np.ndarray
     radius: np.ndarray
+    height: np.ndarray
+    colour: np.ndarray
     home: np.ndarray
 
     @property
@@ -104,8 +110,9 @@ def _sample_poses(
     zone = layout.zone(zone_name)
     x0, y0, x1, y1 = zone.rect
     w, h = layout.size
-    lo = np.array([max(x0, radius + 0.005), max(y0, radius + 0.005)])
-    hi = np.array([min(x1, w - radius - 0.005), min(y1, h - radius - 0.005)])
+    # the whole body inside the zone, and clear of the walls
+    lo = np.array([max(x0 + radius, radius + 0.005), max(y0 + radius, radius + 0.005)])
+    hi = np.array([min(x1 - radius, w - radius - 0.005), min(y1 - radius, h - radius - 0.005)])
     need = n * np.pi * (radius + PLACEMENT_CLEARANCE / 2) ** 2
     area = np.prod(np.maximum(hi - lo + 2 * radius, 0))
     if np.any(hi <= lo) or need > 0.6 * area:
@@ -224,6 +231,8 @@ class World:
             qpos_adr=np.array([m.jnt_qposadr[m.body_jntadr[b]] for b in ob], dtype=int),
             dof_adr=np.array([m.jnt_dofadr[m.body_jntadr[b]] for b in ob], dtype=int),
             radius=np.array([m.geom_size[m.body_geomadr[b]][0] for b in ob]),
+            height=np.array([2 * m.geom_size[m.body_geomadr[b]][1] for b in ob]),
+            colour=np.array([m.geom_rgba[m.body_geomadr[b]][:3] for b in ob]).reshape(-1, 3),
             home=obj_home_arr,
         )
 
@@ -263,11 +272,30 @@ class World:
                     ring_geoms=np.array([m.geom(f"{n}/turret").id for n in names], dtype=int),
                     drive=actuation.TrackDrive(m, sw.fidelity, rtype.wheel_separation, left, right, acts),
                     controller=controller,
+                    senses=GroupSenses(
+                        rtype,
+                        np.arange(start, start + sw.count),
+                        sw.sensors.noise_levels(),
+                        sw.sensors.camera_range or rtype.camera_range,
+                        sw.sensors.max_blobs,
+                        seeding.stream(self.seed, f"sensors/{gi}"),
+                    ),
+                    rangefinders=np.array(
+                        [[m.sensor(f"{n}/ir_{k:02d}").id for k in range(rtype.n_proximity)] for n in names], dtype=int
+                    ),
                     rng_drift=seeding.stream(self.seed, f"drift/{gi}"),
                 )
             )
             start += sw.count
         self.n_robots = start
+        self._walls = self.layout.wall_segments()
+        self._wall_boxes = np.array([w.corners() for w in self.layout.walls]).reshape(-1, 4, 2)
+        self._lights = np.array([lt.pos for lt in self.layout.lights], float).reshape(-1, 3)
+        self._light_intensity = np.array([lt.intensity for lt in self.layout.lights], float)
+        self._robot_radius = np.concatenate([np.full(g.n, g.rtype.body_radius) for g in self.groups])
+        self._robot_height = np.concatenate([np.full(g.n, g.rtype.height) for g in self.groups])
+        self._led_height = np.concatenate([np.full(g.n, g.rtype.led_height) for g in self.groups])
+        self._snapshot: tuple | None = None
         robot_bodies = np.concatenate([g.body_ids for g in self.groups])
         gripper_local = np.concatenate(
             [np.tile(m.site_pos[m.site(f"{g.names[0]}/gripper").id], (g.n, 1)) for g in self.groups]
@@ -364,19 +392,75 @@ class World:
 
     # --- the loop ------------------------------------------------------------------------------
 
+    def shapes(self) -> tuple[np.ndarray, Shapes]:
+        """World truth for the sensor layer, once per tick: all robot poses and the obstacles."""
+        key = (self.ticks, self.physics_steps)
+        if self._snapshot is None or self._snapshot[0] != key:
+            poses = self.poses()
+            objs = self.object_positions()
+            shapes = Shapes(
+                centres=np.vstack([poses[:, :2], objs[:, :2]]),
+                radii=np.concatenate([self._robot_radius, self.objects.radius]),
+                heights=np.concatenate([self._robot_height, objs[:, 2] + self.objects.height]),
+                owner=np.concatenate([np.arange(self.n_robots), np.full(self.objects.n, -1)]),
+                seg_a=self._walls[0],
+                seg_b=self._walls[1],
+                seg_height=self._walls[2],
+                bounds=self.layout.size,
+                boxes=self._wall_boxes,
+            )
+            self._snapshot = (key, poses, shapes, shapes.tree())
+        return self._snapshot[1], self._snapshot[2]
+
+    def camera_targets(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """What cameras can see: lit LED rings and object marks: positions (T, 3), colours, owners."""
+        poses, _ = self.shapes()
+        rgb = np.vstack([g.led_rgb for g in self.groups])
+        lit = np.flatnonzero(rgb.max(axis=1) > 0)
+        objs = self.object_positions()
+        pos = np.vstack(
+            [
+                np.column_stack([poses[lit, :2], self._led_height[lit]]),
+                np.column_stack([objs[:, :2], objs[:, 2] + self.objects.height]),
+            ]
+        )
+        colour = np.vstack([rgb[lit], self.objects.colour])
+        owner = np.concatenate([lit, np.full(self.objects.n, -1)])
+        return pos, colour, owner
+
+    def proximity_mujoco(self, group: Group) -> np.ndarray:
+        """The group's proximity readings from MuJoCo's rangefinders (no noise), for checks."""
+        return proximity_mujoco(self.model, self.data, group.rangefinders, group.rtype.proximity_range)
+
     def senses_now(self) -> dict[str, dict[str, np.ndarray]]:
         """Last observation's sensor readings per group label (for recordings)."""
         return {g.label: g.last_senses for g in self.groups if g.last_senses}
 
     def observe(self, group: Group) -> Observation:
         """What the group's robots sense now."""
-        return Observation(
+        poses, shapes = self.shapes()
+        mine = poses[group.robots]
+        s = group.senses
+        targets, colours, owners = self.camera_targets()
+        obs = Observation(
             t=self.time,
             dt=self.control_period,
             holding=self.grippers.held[group.robots] >= 0,
             grip_result=group.grip_result.copy(),
             odometry=group.odometry.copy(),
+            proximity=s.proximity(mine, shapes, self._snapshot[3]),
+            light=s.light(mine, shapes, self._lights, self._light_intensity),
+            ground=s.ground(mine, self.layout.grey_at),
+            blobs=s.camera(mine, shapes, targets, colours, owners),
         )
+        group.last_senses = {
+            "proximity": obs.proximity,
+            "light": obs.light,
+            "ground": obs.ground,
+            "camera_distance": np.where(obs.blobs.valid, obs.blobs.distance, np.nan),
+            "camera_bearing": np.where(obs.blobs.valid, obs.blobs.bearing, np.nan),
+        }
+        return obs
 
     def actuate(self, group: Group, cmd: Command) -> None:
         """Apply one tick's commands: gripper, LEDs, odometry, then track speeds."""

@@ -10,6 +10,7 @@
     <numeric name="proximity_range" data="0.10"/>
     <numeric name="camera_range" data="0.5"/>
     <numeric name="gripper_reach" data="0.03"/>
+    <numeric name="height" data="0.29"/>
   </custom>
 
   <default>

@@ -10,6 +10,7 @@
     <numeric name="proximity_range" data="0.15"/>
     <numeric name="camera_range" data="0.6"/>
     <numeric name="gripper_reach" data="0.03"/>
+    <numeric name="height" data="0.19"/>
   </custom>
 
   <default>
