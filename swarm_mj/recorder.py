@@ -82,6 +82,7 @@ class Recorder:
         self._objects: list[np.ndarray] = []
         self._metrics: list[dict[str, float]] = []
         self._senses: list[dict[str, np.ndarray]] = []
+        self._senses_t: list[float] = []
         self._history: list[np.ndarray] = []  # (N, 2) positions of the last samples sent, for trails
         self._log_static()
 
@@ -182,7 +183,8 @@ class Recorder:
         self._states.append(states.copy())
         self._objects.append(self.world.object_positions())
         self._metrics.append(dict(metrics))
-        if self.senses and senses is not None:
+        if self.senses and senses:  # the readings the controllers last acted on (none before the first tick)
+            self._senses_t.append(t)
             self._senses.append({(g, k): np.asarray(v, float).copy() for g, s in senses.items() for k, v in s.items()})
         if len(self._t) >= FLUSH_SAMPLES:
             self.flush()
@@ -248,17 +250,20 @@ class Recorder:
             rec.send_columns(f"metrics/{key}", indexes=idx, columns=rr.Scalars.columns(scalars=vals))
         if self._senses:
             labels = {g.label: g for g in self.world.groups}
+            s_idx = [rr.TimeColumn(TIMELINE, duration=np.asarray(self._senses_t))]
+            S = len(self._senses_t)
             for label, key in self._senses[0]:
-                arr = np.stack([s[(label, key)] for s in self._senses])  # (T, n, ...)
+                arr = np.stack([s[(label, key)] for s in self._senses])  # (S, n, ...)
                 for j, name in enumerate(labels[label].names):
-                    vals = arr[:, j].reshape(T, -1)
+                    vals = arr[:, j].reshape(S, -1)
                     rec.send_columns(
                         f"{robot_path(name)}/senses/{key}",
-                        indexes=idx,
-                        columns=rr.Scalars.columns(scalars=vals.reshape(-1)).partition([vals.shape[1]] * T),
+                        indexes=s_idx,
+                        columns=rr.Scalars.columns(scalars=vals.reshape(-1)).partition([vals.shape[1]] * S),
                     )
         self._history = list(full[-TRAIL_SAMPLES:])
-        self._t, self._poses, self._states, self._objects, self._metrics, self._senses = [], [], [], [], [], []
+        self._t, self._poses, self._states, self._objects, self._metrics = [], [], [], [], []
+        self._senses, self._senses_t = [], []
 
     def _group_of(self, i: int):
         for g in self.world.groups:

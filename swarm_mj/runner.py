@@ -131,6 +131,7 @@ def run(config: Config, opts: RunOptions) -> dict:
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir()
     recorder = video = None
+    t0 = time.perf_counter()
     try:
         if opts.video:
             from swarm_mj.render import VideoWriter
@@ -153,7 +154,6 @@ def run(config: Config, opts: RunOptions) -> dict:
             dynamic_ncols=True,
             bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} sim s [{elapsed}<{remaining}{postfix}]",
         )
-        t0 = time.perf_counter()
 
         def take_sample() -> None:
             poses, states, metrics = sampler.sample()
@@ -179,7 +179,6 @@ def run(config: Config, opts: RunOptions) -> dict:
                     bar.update(world.time - bar.n)
             if world.scenario.is_finished(world):
                 break
-        wall = time.perf_counter() - t0
         bar.close()
 
         sampler.metrics_frame().to_csv(tmp / "metrics.csv", index=False)
@@ -191,6 +190,7 @@ def run(config: Config, opts: RunOptions) -> dict:
             if video is not None:
                 recorder.video(tmp / "video.mp4", video.times)
             recorder.close()
+        wall = time.perf_counter() - t0  # the whole run, recording and video included
         summary = {
             "scenario": config.model_dump(mode="json"),
             "seed": world.seed,

@@ -260,3 +260,22 @@ def test_view_without_display(recorded, capsys, monkeypatch):
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     assert cli("view", recorded / "recording.rrd") == 0
     assert "recording.rrd" in capsys.readouterr().out
+
+
+def test_record_senses_puts_readings_in_the_recording(tmp_path):
+    import rerun.chunk as rc
+
+    out = tmp_path / "out"
+    assert cli("run", _write(tmp_path, MINIMAL), "--out", out, "--quiet", "--record-senses") == 0
+    store = rc.RrdReader(out / "recording.rrd").stream().collect()
+    df = store.reader("sim_time", contents="/world/robots/footbot_000/senses/**").to_pandas()
+    prox = df["/world/robots/footbot_000/senses/proximity:Scalars:scalars"].dropna()
+    assert len(prox) == 6  # 3 s at 0.5 s: the readings acted on, from the first tick on
+    assert all(len(np.stack(v).ravel()) == 24 for v in prox)
+    assert "/world/robots/footbot_000/senses/ground:Scalars:scalars" in df.columns
+    # recording senses does not change the run
+    plain = tmp_path / "plain"
+    assert cli("run", _write(tmp_path, MINIMAL), "--out", plain, "--quiet") == 0
+    pd.testing.assert_frame_equal(
+        pd.read_parquet(out / "trajectories.parquet"), pd.read_parquet(plain / "trajectories.parquet")
+    )
