@@ -82,6 +82,14 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--force", action="store_true", help="replace a non-empty output folder")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
 
+    sweep = sub.add_parser("sweep", help="run a sweep of seeded runs on Dask, resumable")
+    sweep.add_argument("sweep", type=Path, help="sweep TOML file")
+    sweep.add_argument("--out", type=Path, required=True, help="results folder")
+    sweep.add_argument("--workers", type=int, help="local worker processes (default: the cores)")
+    sweep.add_argument("--scheduler", metavar="ADDRESS", help="use an existing Dask cluster, e.g. tcp://host:8786")
+    sweep.add_argument("--resume", action="store_true", help="run only what is missing in --out")
+    sweep.add_argument("--quiet", action="store_true", help="no progress bar")
+
     view = sub.add_parser("view", help="open a recording in the Rerun viewer")
     view.add_argument("recording", type=Path)
     return parser
@@ -130,6 +138,30 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from swarm_mj.sweep import load_sweep, run_sweep
+
+    if args.workers is not None and args.workers < 1:
+        print(f"swarm-mj sweep: --workers {args.workers} must be >= 1", file=sys.stderr)
+        return EXIT_USAGE
+    try:
+        sweep = load_sweep(args.sweep)
+        table = run_sweep(sweep, args.out, args.workers, args.scheduler, args.resume, args.quiet)
+    except ConfigError as exc:
+        print(f"swarm-mj sweep: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print(
+            f"swarm-mj sweep: interrupted; finished runs are kept in {args.out} (continue with --resume)",
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED
+    failed = int((table.status != "ok").sum()) if len(table) else 0
+    if not args.quiet:
+        print(f"{len(table)} runs ({failed} failed); results in {args.out}/runs.parquet and {args.out}/summary.csv")
+    return 0
+
+
 def cmd_view(args: argparse.Namespace) -> int:
     path = args.recording
     if not path.is_file():
@@ -146,7 +178,7 @@ def cmd_view(args: argparse.Namespace) -> int:
 def main(argv: list[str] | None = None) -> None:
     signal.signal(signal.SIGTERM, _raise_interrupt)
     args = build_parser().parse_args(argv)
-    handler = {"run": cmd_run, "view": cmd_view}[args.command]
+    handler = {"run": cmd_run, "sweep": cmd_sweep, "view": cmd_view}[args.command]
     sys.exit(handler(args))
 
 

@@ -280,31 +280,35 @@ def _parse_value(text: str) -> Any:
         return text  # a bare string
 
 
-def apply_override(data: dict, assignment: str) -> None:
-    """Apply ``dotted.key=value`` (lists by index: ``swarm.0.count=4``) to raw scenario data."""
-    if "=" not in assignment:
-        raise ConfigError(f"--set {assignment!r}: expected dotted.key=value")
-    key, text = assignment.split("=", 1)
+def set_dotted(data: dict, key: str, value: Any, origin: str = "--set") -> None:
+    """Set dotted ``key`` (lists by index: ``swarm.0.count``) in raw scenario data to ``value``."""
     parts = key.strip().split(".")
     node: Any = data
     for depth, part in enumerate(parts[:-1]):
         where = ".".join(parts[: depth + 1])
         if isinstance(node, list):
             if not part.isdigit() or int(part) >= len(node):
-                raise ConfigError(f"--set {key}: {where} needs an index below {len(node)}")
+                raise ConfigError(f"{origin} {key}: {where} needs an index below {len(node)}")
             node = node[int(part)]
         else:
             node = node.setdefault(part, {})
         if not isinstance(node, dict | list):
-            raise ConfigError(f"--set {key}: {where} is a value, not a table")
+            raise ConfigError(f"{origin} {key}: {where} is a value, not a table")
     last = parts[-1]
-    value = _parse_value(text.strip())
     if isinstance(node, list):
         if not last.isdigit() or int(last) >= len(node):
-            raise ConfigError(f"--set {key}: index {last} out of range (list of {len(node)})")
+            raise ConfigError(f"{origin} {key}: index {last} out of range (list of {len(node)})")
         node[int(last)] = value
     else:
         node[last] = value
+
+
+def apply_override(data: dict, assignment: str) -> None:
+    """Apply ``dotted.key=value`` (the value in TOML syntax, or a bare string) to raw scenario data."""
+    if "=" not in assignment:
+        raise ConfigError(f"--set {assignment!r}: expected dotted.key=value")
+    key, text = assignment.split("=", 1)
+    set_dotted(data, key, _parse_value(text.strip()))
 
 
 def validate(data: dict) -> Config:

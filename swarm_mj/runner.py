@@ -120,6 +120,51 @@ class Sampler:
         )
 
 
+def simulate(world: World, sampler: Sampler, on_sample=None, on_tick=None) -> None:
+    """Run ``world`` for its scenario's duration, sampling every sample period (t = 0 included).
+
+    Args:
+        on_sample: called with (poses, states, metrics) after each sample.
+        on_tick: called with the simulated time after each tick (and once at t = 0).
+    """
+    run_cfg = world.config.run
+    ticks = round(run_cfg.duration / run_cfg.control_period)
+    per_sample = round(run_cfg.sample_period / run_cfg.control_period)
+
+    def take_sample() -> None:
+        values = sampler.sample()
+        if on_sample is not None:
+            on_sample(*values)
+
+    take_sample()
+    if on_tick is not None:
+        on_tick(world.time)
+    for k in range(1, ticks + 1):
+        world.tick()
+        if on_tick is not None:
+            on_tick(world.time)
+        finished = world.scenario.is_finished(world)
+        if k % per_sample == 0 or k == ticks or finished:
+            take_sample()
+        if finished:
+            break
+
+
+def summarize(config: Config, world: World, wall: float) -> dict:
+    """The run's summary.json content."""
+    return {
+        "scenario": config.model_dump(mode="json"),
+        "seed": world.seed,
+        "versions": package_versions(),
+        "robots": world.n_robots,
+        "sim_seconds": world.time,
+        "wall_seconds": wall,
+        "real_time_factor": world.time / wall if wall > 0 else float("inf"),
+        "physics_steps": world.physics_steps,
+        "metrics": world.scenario.final_metrics(world),
+    }
+
+
 def run(config: Config, opts: RunOptions) -> dict:
     """Run ``config`` and write its outputs to ``opts.out``; returns the summary."""
     out = Path(opts.out)
@@ -144,8 +189,6 @@ def run(config: Config, opts: RunOptions) -> dict:
 
             recorder = Recorder(world, tmp / "recording.rrd", senses=opts.record_senses, with_video=opts.video)
         sampler = Sampler(world)
-        ticks = round(run_cfg.duration / run_cfg.control_period)
-        per_sample = round(run_cfg.sample_period / run_cfg.control_period)
         quiet = opts.quiet or not sys.stderr.isatty()
         bar = tqdm(
             total=round(run_cfg.duration, 6),
@@ -154,31 +197,20 @@ def run(config: Config, opts: RunOptions) -> dict:
             dynamic_ncols=True,
             bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} sim s [{elapsed}<{remaining}{postfix}]",
         )
+        n_events = 0
 
-        def take_sample() -> None:
-            poses, states, metrics = sampler.sample()
+        def on_sample(poses: np.ndarray, states: np.ndarray, metrics: dict[str, float]) -> None:
+            nonlocal n_events
             if recorder is not None:
                 recorder.sample(world.time, poses, states, metrics, world.senses_now())
-
-        take_sample()
-        if video is not None:
-            video.capture(world.time)
-        n_events = 0
-        for k in range(1, ticks + 1):
-            world.tick()
-            if video is not None:
-                video.capture(world.time)
-            if k % per_sample == 0 or k == ticks:
-                take_sample()
-                if recorder is not None and len(world.events) > n_events:
+                if len(world.events) > n_events:
                     recorder.events(world.events[n_events:])
                     n_events = len(world.events)
-                if not quiet:
-                    wall = time.perf_counter() - t0
-                    bar.set_postfix_str(f"{world.time / max(wall, 1e-9):.1f}x real time")
-                    bar.update(world.time - bar.n)
-            if world.scenario.is_finished(world):
-                break
+            if not quiet:
+                bar.set_postfix_str(f"{world.time / max(time.perf_counter() - t0, 1e-9):.1f}x real time")
+                bar.update(world.time - bar.n)
+
+        simulate(world, sampler, on_sample, None if video is None else video.capture)
         bar.close()
 
         sampler.metrics_frame().to_csv(tmp / "metrics.csv", index=False)
@@ -190,18 +222,7 @@ def run(config: Config, opts: RunOptions) -> dict:
             if video is not None:
                 recorder.video(tmp / "video.mp4", video.times)
             recorder.close()
-        wall = time.perf_counter() - t0  # the whole run, recording and video included
-        summary = {
-            "scenario": config.model_dump(mode="json"),
-            "seed": world.seed,
-            "versions": package_versions(),
-            "robots": world.n_robots,
-            "sim_seconds": world.time,
-            "wall_seconds": wall,
-            "real_time_factor": world.time / wall if wall > 0 else float("inf"),
-            "physics_steps": world.physics_steps,
-            "metrics": world.scenario.final_metrics(world),
-        }
+        summary = summarize(config, world, time.perf_counter() - t0)  # the whole run, recording included
         (tmp / "summary.json").write_text(json.dumps(summary, indent=2, default=_json_default) + "\n")
         if out.exists():
             shutil.rmtree(out) if out.is_dir() else out.unlink()

@@ -38,7 +38,11 @@ class Scenario:
 
     def metrics(self, world: World) -> dict[str, float]:
         """The scenario's metrics now (sampled every sample period into metrics.csv)."""
-        return {"robots_holding": float(np.count_nonzero(world.grippers.held >= 0))}
+        xy = world.poses()[:, :2]
+        return {
+            "robots_holding": float(np.count_nonzero(world.grippers.held >= 0)),
+            "spread": float(np.sqrt(((xy - xy.mean(axis=0)) ** 2).sum(axis=1).mean())),
+        }
 
     def final_metrics(self, world: World) -> dict[str, Any]:
         """The run's result (summary.json ``metrics``); by default the last sample's metrics."""

@@ -1,0 +1,384 @@
+"""Sweeps: a grid of scenario variants times seeds, each run a Dask task.
+
+A sweep file (TOML)::
+
+    base = "asymmetric.toml"          # scenario file, relative to the sweep file
+    repetitions = 10                  # seeds 1..10, or an explicit list [3, 7, 11]
+    metrics = ["objects_collected"]   # final metrics to aggregate (default: all numeric)
+    [grid]                            # dotted keys -> lists of values, crossed
+    "swarm.0.params.m" = [0, 8, 50]
+    [[cases]]                         # optional: named variants, each crossed with the grid
+    name = "two groups"
+    "swarm.0.controller" = "interface_delay"
+
+The results store in the output folder: ``sweep.json`` (the expanded sweep), ``runs/<id>.json``
+and ``series/<id>.parquet`` written by each run as it finishes (so a killed sweep loses no
+finished run), ``runs.parquet`` (one row per run) and ``summary.csv`` (the 1/25/50/75/99 %
+quantiles of each metric per grid point). ``--resume`` runs only the runs without a result.
+"""
+
+from __future__ import annotations
+
+import difflib
+import itertools
+import json
+import math
+import os
+import time
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from swarm_mj.config import Config, ConfigError, read_toml, set_dotted, validate
+
+SWEEP_KEYS = {"base", "repetitions", "metrics", "grid", "cases", "name"}
+QUANTILES = (0.01, 0.25, 0.5, 0.75, 0.99)
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of a sweep: a point (its overrides) and a seed."""
+
+    run_id: str
+    point: int
+    seed: int
+    overrides: dict[str, Any]
+
+
+@dataclass
+class Sweep:
+    name: str
+    base_path: Path
+    base: dict
+    keys: list[str]
+    points: list[dict[str, Any]]
+    seeds: list[int]
+    metrics: list[str] | None
+
+    @property
+    def runs(self) -> list[RunSpec]:
+        return [
+            RunSpec(f"p{p:04d}-s{seed:04d}", p, seed, values)
+            for p, values in enumerate(self.points)
+            for seed in self.seeds
+        ]
+
+    def describe(self) -> dict:
+        return {
+            "name": self.name,
+            "base": str(self.base_path.name),
+            "keys": self.keys,
+            "points": self.points,
+            "seeds": self.seeds,
+            "metrics": self.metrics,
+        }
+
+
+class SweepError(ConfigError):
+    """A sweep file that cannot be run (exit status 2)."""
+
+
+def _key_exists(config: Config, key: str) -> bool:
+    """Whether dotted ``key`` names a setting of the scenario (defaults included)."""
+    import controllers
+    from swarm_mj.scenarios import REGISTRY as SCENARIOS
+
+    parts = key.split(".")
+    node: Any = config.model_dump()
+    for i, part in enumerate(parts):
+        if isinstance(node, list):
+            if not part.isdigit() or int(part) >= len(node):
+                return False
+            node = node[int(part)]
+        elif isinstance(node, dict):
+            if part not in node:
+                # free-form tables: a controller's params and a scenario's parameters
+                if parts[0] == "swarm" and i == 3 and parts[2] == "params":
+                    ctrl = controllers.REGISTRY.get(config.swarm[int(parts[1])].controller)
+                    return ctrl is not None and part in ctrl.PARAMS and i == len(parts) - 1
+                if parts[0] == "scenario" and i == 1:
+                    scen = SCENARIOS.get(config.scenario.kind)
+                    return scen is not None and part in scen.PARAMS and i == len(parts) - 1
+                return False
+            node = node[part]
+        else:
+            return False
+    return True
+
+
+def load_sweep(path: Path | str) -> Sweep:
+    """Read and check a sweep file; errors name the key and what is allowed."""
+    path = Path(path)
+    data = read_toml(path)
+    unknown = set(data) - SWEEP_KEYS
+    for key in sorted(unknown):
+        close = difflib.get_close_matches(key, SWEEP_KEYS, n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise SweepError(f"sweep {path}: unknown key {key!r}{hint} (allowed: {', '.join(sorted(SWEEP_KEYS))})")
+    if "base" not in data:
+        raise SweepError(f'sweep {path}: needs base = "scenario.toml"')
+    base_path = (path.parent / data["base"]).resolve()
+    base = read_toml(base_path)
+    base_config = validate(base)
+    reps = data.get("repetitions", 1)
+    if isinstance(reps, int) and not isinstance(reps, bool):
+        if reps < 1:
+            raise SweepError(f"sweep {path}: repetitions = {reps} must be >= 1")
+        seeds = list(range(1, reps + 1))
+    elif isinstance(reps, list) and reps and all(isinstance(s, int) and s >= 0 for s in reps):
+        seeds = list(reps)
+    else:
+        raise SweepError(f"sweep {path}: repetitions = {reps!r} must be a count >= 1 or a non-empty list of seeds")
+    grid = data.get("grid", {})
+    if not isinstance(grid, dict):
+        raise SweepError(f"sweep {path}: [grid] must be a table of dotted keys -> lists")
+    for key, values in grid.items():
+        if not isinstance(values, list) or not values:
+            raise SweepError(f"sweep {path}: grid.{key} = {values!r} must be a non-empty list")
+        if not _key_exists(base_config, key):
+            raise SweepError(f"sweep {path}: grid key {key!r} does not exist in the scenario {base_path.name}")
+    cases = data.get("cases", [{}]) or [{}]
+    for i, case in enumerate(cases):
+        for key in case:
+            if key != "name" and not _key_exists(base_config, key):
+                raise SweepError(f"sweep {path}: cases.{i} key {key!r} does not exist in the scenario {base_path.name}")
+    keys = list(grid)
+    points = []
+    for case in cases:
+        for combo in itertools.product(*grid.values()):
+            points.append({**dict(case), **dict(zip(keys, combo, strict=True))})
+    case_keys = [k for c in cases for k in c if k not in keys]
+    keys = list(dict.fromkeys(case_keys + keys))
+    metrics = data.get("metrics")
+    if metrics is not None and (not isinstance(metrics, list) or not all(isinstance(m, str) for m in metrics)):
+        raise SweepError(f"sweep {path}: metrics = {metrics!r} must be a list of metric names")
+    sweep = Sweep(data.get("name", path.stem), base_path, base, keys, points, seeds, metrics)
+    for point in points:  # every point must be a valid scenario
+        try:
+            point_config(sweep, point, seeds[0])
+        except ConfigError as exc:
+            raise SweepError(f"sweep {path}: point {point}: {exc}") from None
+    return sweep
+
+
+def point_config(sweep: Sweep, overrides: dict[str, Any], seed: int) -> Config:
+    data = json.loads(json.dumps(sweep.base))
+    for key, value in overrides.items():
+        if key == "name":
+            continue
+        set_dotted(data, key, value, origin="sweep")
+    data.setdefault("run", {})["seed"] = seed
+    return validate(data)
+
+
+def execute(base: dict, overrides: dict[str, Any], seed: int) -> dict:
+    """One run, headless: returns its final metrics, metrics series, wall time, status.
+
+    This is the Dask task; it never raises: a failure is a result with its error.
+    """
+    from swarm_mj.runner import Sampler, simulate
+    from swarm_mj.world import World
+
+    t0 = time.perf_counter()
+    try:
+        sweep = Sweep("", Path("."), base, list(overrides), [overrides], [seed], None)
+        config = point_config(sweep, overrides, seed)
+        world = World(config)
+        sampler = Sampler(world)
+        simulate(world, sampler)
+        metrics = world.scenario.final_metrics(world)
+        return {
+            "status": "ok",
+            "error": "",
+            "metrics": _plain(metrics),
+            "series": sampler.metrics_frame(),
+            "wall_seconds": time.perf_counter() - t0,
+            "sim_seconds": world.time,
+        }
+    except Exception as exc:  # noqa: BLE001 - a failed run is recorded, the sweep goes on
+        return {
+            "status": "failed",
+            "error": f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}",
+            "metrics": {},
+            "series": None,
+            "wall_seconds": time.perf_counter() - t0,
+            "sim_seconds": 0.0,
+        }
+
+
+def _plain(metrics: dict) -> dict:
+    out = {}
+    for key, value in metrics.items():
+        if isinstance(value, np.generic):
+            value = value.item()
+        out[key] = value
+    return out
+
+
+class Store:
+    """The results folder of a sweep."""
+
+    def __init__(self, out: Path):
+        self.out = out
+        self.runs_dir = out / "runs"
+        self.series_dir = out / "series"
+
+    def prepare(self, sweep: Sweep, resume: bool) -> None:
+        described = sweep.describe()
+        meta = self.out / "sweep.json"
+        if self.out.exists() and any(self.out.iterdir()):
+            if not resume:
+                raise SweepError(f"output folder {self.out} exists and is not empty (use --resume to continue it)")
+            if not meta.is_file() or json.loads(meta.read_text()) != json.loads(json.dumps(described)):
+                raise SweepError(f"--resume: {self.out} holds a different sweep (sweep.json differs)")
+        self.runs_dir.mkdir(parents=True, exist_ok=True)
+        self.series_dir.mkdir(parents=True, exist_ok=True)
+        _atomic_write(meta, json.dumps(described, indent=2) + "\n")
+
+    def done(self) -> set[str]:
+        return {p.stem for p in self.runs_dir.glob("*.json")}
+
+    def save(self, spec: RunSpec, result: dict) -> None:
+        if result["series"] is not None:
+            tmp = self.series_dir / f".{spec.run_id}.parquet.tmp"
+            result["series"].to_parquet(tmp, index=False)
+            os.replace(tmp, self.series_dir / f"{spec.run_id}.parquet")
+        row = {
+            "run_id": spec.run_id,
+            "point": spec.point,
+            "seed": spec.seed,
+            "overrides": spec.overrides,
+            **{k: v for k, v in result.items() if k != "series"},
+        }
+        _atomic_write(self.runs_dir / f"{spec.run_id}.json", json.dumps(row, default=_json_default) + "\n")
+
+    def table(self, sweep: Sweep) -> pd.DataFrame:
+        rows = []
+        for path in sorted(self.runs_dir.glob("*.json")):
+            row = json.loads(path.read_text())
+            flat = {"run_id": row["run_id"], "point": row["point"], "seed": row["seed"]}
+            for key in sweep.keys:
+                value = row["overrides"].get(key)
+                flat[key] = json.dumps(value) if isinstance(value, list | dict) else value
+            for key, value in row["metrics"].items():
+                if isinstance(value, int | float | bool | str) or value is None:
+                    flat[key] = value
+            flat.update(wall_seconds=row["wall_seconds"], status=row["status"], error=row["error"])
+            rows.append(flat)
+        return pd.DataFrame(rows)
+
+    def write_tables(self, sweep: Sweep) -> pd.DataFrame:
+        table = self.table(sweep)
+        _atomic_parquet(table, self.out / "runs.parquet")
+        summary = summarize(table, sweep)
+        tmp = self.out / ".summary.csv.tmp"
+        summary.to_csv(tmp, index=False)
+        os.replace(tmp, self.out / "summary.csv")
+        return table
+
+
+def metric_columns(table: pd.DataFrame, sweep: Sweep) -> list[str]:
+    fixed = {"run_id", "point", "seed", "wall_seconds", "status", "error", *sweep.keys}
+    numeric = [c for c in table.columns if c not in fixed and pd.api.types.is_numeric_dtype(table[c])]
+    if sweep.metrics is not None:
+        return [m for m in sweep.metrics if m in table.columns]
+    return numeric
+
+
+def summarize(table: pd.DataFrame, sweep: Sweep) -> pd.DataFrame:
+    """Per grid point, the 1/25/50/75/99 % quantiles of each metric over its successful runs."""
+    if table.empty:
+        return pd.DataFrame()
+    ok = table[table.status == "ok"]
+    metrics = metric_columns(table, sweep)
+    rows = []
+    for point, runs in ok.groupby("point", sort=True):
+        row = {"point": point, **{k: runs[k].iloc[0] for k in sweep.keys}, "runs": len(runs)}
+        for m in metrics:
+            values = runs[m].astype(float).to_numpy()
+            for q in QUANTILES:
+                row[f"{m}_q{int(round(q * 100)):02d}"] = float(np.quantile(values, q)) if len(values) else math.nan
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def run_sweep(
+    sweep: Sweep,
+    out: Path,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    resume: bool = False,
+    quiet: bool = False,
+) -> pd.DataFrame:
+    """Run every missing run of ``sweep`` on Dask and write the results store into ``out``."""
+    from dask.distributed import Client, LocalCluster, as_completed
+    from tqdm import tqdm
+
+    store = Store(out)
+    store.prepare(sweep, resume)
+    todo = [r for r in sweep.runs if r.run_id not in store.done()]
+    cluster = None
+    if scheduler:
+        client = Client(scheduler, timeout="30s")
+    else:
+        n = workers or os.cpu_count() or 1
+        cluster = LocalCluster(
+            n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=40
+        )
+        client = Client(cluster)
+    failures = 0
+    try:
+        bar = tqdm(
+            total=len(sweep.runs), initial=len(sweep.runs) - len(todo), unit="run", disable=quiet, dynamic_ncols=True
+        )
+        futures = {
+            client.submit(execute, sweep.base, r.overrides, r.seed, pure=False, key=f"{sweep.name}-{r.run_id}"): r
+            for r in todo
+        }
+        for future in as_completed(futures):
+            spec = futures[future]
+            result = future.result()
+            store.save(spec, result)
+            failures += result["status"] != "ok"
+            bar.set_postfix_str(f"{failures} failed")
+            bar.update(1)
+        bar.close()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return store.write_tables(sweep)
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def _atomic_parquet(df: pd.DataFrame, path: Path) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    df.to_parquet(tmp, index=False)
+    os.replace(tmp, path)
+
+
+def _json_default(value):
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    raise TypeError(f"cannot write {type(value).__name__} to JSON")
+
+
+def load_results(out: Path) -> tuple[pd.DataFrame, dict[str, pd.DataFrame]]:
+    """A finished sweep's runs table and each run's metrics series (by run id)."""
+    table = pd.read_parquet(out / "runs.parquet")
+    series = {p.stem: pd.read_parquet(p) for p in sorted((out / "series").glob("*.parquet"))}
+    return table, series
+
+
+__all__ = ["Sweep", "SweepError", "load_sweep", "run_sweep", "execute", "summarize", "load_results"]

@@ -1,0 +1,200 @@
+"""Sweeps on Dask: local cluster, resume after SIGKILL, an external scheduler, bad sweep files."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from swarm_mj.cli import main
+
+DATA = Path(__file__).resolve().parent / "data"
+SWEEP = DATA / "tiny_sweep.toml"
+
+
+def cli(*args) -> int:
+    with pytest.raises(SystemExit) as exc:
+        main([str(a) for a in args])
+    return exc.value.code
+
+
+def _comparable(table: pd.DataFrame) -> pd.DataFrame:
+    return table.drop(columns=["wall_seconds"]).sort_values("run_id").reset_index(drop=True)
+
+
+@pytest.fixture(scope="module")
+def local(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("sweep") / "local"
+    assert cli("sweep", SWEEP, "--out", out, "--workers", "2", "--quiet") == 0
+    return out
+
+
+def test_local_cluster_sweep(local):
+    table = pd.read_parquet(local / "runs.parquet")
+    assert len(table) == 4 and set(table.status) == {"ok"}
+    assert sorted(table.seed.unique()) == [1, 2]
+    summary = pd.read_csv(local / "summary.csv")
+    assert len(summary) == 2
+    assert list(summary["swarm.0.params.right"]) == [0.12, 0.2]
+    for q in ("q01", "q25", "q50", "q75", "q99"):
+        assert f"spread_{q}" in summary.columns
+    assert (summary.runs == 2).all()
+    # each run's metrics series is stored
+    series = pd.read_parquet(local / "series" / "p0000-s0001.parquet")
+    assert series.columns[0] == "t" and len(series) == 21
+    # the grid point changes the result; the seed changes it too
+    assert table.groupby("point").spread.mean().diff().abs().iloc[-1] > 1e-6
+    assert table[table.point == 0].spread.nunique() == 2
+
+
+def test_one_worker_gives_the_same_table(local, tmp_path):
+    out = tmp_path / "one"
+    assert cli("sweep", SWEEP, "--out", out, "--workers", "1", "--quiet") == 0
+    pd.testing.assert_frame_equal(
+        _comparable(pd.read_parquet(out / "runs.parquet")), _comparable(pd.read_parquet(local / "runs.parquet"))
+    )
+
+
+def test_killed_sweep_resumes_without_redoing_finished_runs(tmp_path):
+    sweep = tmp_path / "sweep.toml"
+    (tmp_path / "tiny.toml").write_text((DATA / "tiny.toml").read_text().replace("duration = 20.0", "duration = 60.0"))
+    sweep.write_text(
+        'base = "tiny.toml"\nrepetitions = 6\nmetrics = ["spread"]\n[grid]\n"swarm.0.params.right" = [0.12, 0.2]\n'
+    )
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "swarm_mj.cli", "sweep", str(sweep), "--out", str(out), "--workers", "1", "--quiet"]
+    proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+    def n_done() -> int:
+        return len(list((out / "runs").glob("*.json"))) if (out / "runs").exists() else 0
+
+    deadline = time.monotonic() + 180
+    while n_done() < 3 and time.monotonic() < deadline:
+        time.sleep(0.2)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    finished = {p.name: p.stat().st_mtime_ns for p in (out / "runs").glob("*.json")}
+    assert 3 <= len(finished) < 12, len(finished)
+    assert cli("sweep", sweep, "--out", out, "--resume", "--workers", "1", "--quiet") == 0
+    after = {p.name: p.stat().st_mtime_ns for p in (out / "runs").glob("*.json")}
+    assert len(after) == 12
+    assert all(after[name] == mtime for name, mtime in finished.items()), "a finished run was redone"
+    full = tmp_path / "full"
+    assert cli("sweep", sweep, "--out", full, "--workers", "1", "--quiet") == 0
+    pd.testing.assert_frame_equal(
+        _comparable(pd.read_parquet(out / "runs.parquet")), _comparable(pd.read_parquet(full / "runs.parquet"))
+    )
+    pd.testing.assert_frame_equal(pd.read_csv(out / "summary.csv"), pd.read_csv(full / "summary.csv"))
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_external_scheduler(local, tmp_path):
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    dask = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
+    procs = [
+        subprocess.Popen(
+            [*dask, "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+    ]
+    try:
+        time.sleep(2)
+        procs.append(
+            subprocess.Popen(
+                [
+                    sys.executable,
+                    "-m",
+                    "distributed.cli.dask_worker",
+                    address,
+                    "--nworkers",
+                    "1",
+                    "--nthreads",
+                    "1",
+                    "--no-dashboard",
+                    "--host",
+                    "127.0.0.1",
+                ],
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+            )
+        )
+        out = tmp_path / "remote"
+        assert cli("sweep", SWEEP, "--out", out, "--scheduler", address, "--quiet") == 0
+        pd.testing.assert_frame_equal(
+            _comparable(pd.read_parquet(out / "runs.parquet")), _comparable(pd.read_parquet(local / "runs.parquet"))
+        )
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in procs:
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+
+
+@pytest.mark.parametrize(
+    "text,message",
+    [
+        ('base = "tiny.toml"\nrepetitons = 2\n', "unknown key 'repetitons'; did you mean 'repetitions'"),
+        (
+            'base = "tiny.toml"\n[grid]\n"swarm.0.params.lefty" = [1, 2]\n',
+            "grid key 'swarm.0.params.lefty' does not exist",
+        ),
+        ('base = "tiny.toml"\n[grid]\n"run.durashun" = [1, 2]\n', "grid key 'run.durashun' does not exist"),
+        ('base = "tiny.toml"\n[grid]\n"run.duration" = []\n', "grid.run.duration = [] must be a non-empty list"),
+        ('base = "tiny.toml"\nrepetitions = 0\n', "repetitions = 0 must be >= 1"),
+        ('base = "tiny.toml"\n[grid]\n"run.duration" = [-5]\n', "run.duration: Input should be greater than 0"),
+    ],
+)
+def test_bad_sweep_files_exit_2(tmp_path, capsys, text, message):
+    (tmp_path / "tiny.toml").write_text((DATA / "tiny.toml").read_text())
+    sweep = tmp_path / "bad.toml"
+    sweep.write_text(text)
+    out = tmp_path / "out"
+    assert cli("sweep", sweep, "--out", out, "--quiet") == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_existing_results_need_resume(local, capsys):
+    assert cli("sweep", SWEEP, "--out", local, "--quiet") == 2
+    assert "use --resume" in capsys.readouterr().err
+    described = json.loads((local / "sweep.json").read_text())
+    assert described["seeds"] == [1, 2]
+
+
+def test_plot_helpers(local, tmp_path):
+    import matplotlib.pyplot as plt
+
+    from swarm_mj import plots
+    from swarm_mj.sweep import load_results
+
+    table, series = load_results(local)
+    fig, ax = plt.subplots()
+    q = plots.quantile_band(ax, list(series.values()), "spread")
+    assert q.shape == (3, 21) and np.all(q[0] <= q[1]) and np.all(q[1] <= q[2])
+    plots.save(fig, tmp_path / "band.png")
+    summary = pd.read_csv(local / "summary.csv")
+    summary["seedless"] = 1
+    fig, ax = plt.subplots()
+    grid = plots.heat_map(ax, summary, "swarm.0.params.right", "seedless", "spread_q50")
+    assert grid.shape == (1, 2)
+    plots.save(fig, tmp_path / "heat.png")
+    assert (tmp_path / "band.png").stat().st_size > 1000 and (tmp_path / "heat.png").stat().st_size > 1000
