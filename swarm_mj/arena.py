@@ -259,9 +259,9 @@ def brutschy2012(harvest_length: float, width: float = 4.5, height: float = 2.0)
 
     The task interface (0.5 m, black) is centred on the border between the harvest side
     (``harvest_length`` from the source wall) and the store side; source and nest are 0.3 m grey
-    strips at the two ends; the harvest area is white, the store area light grey; a light above
-    the nest marks it. Zones do not overlap: "harvest" and "store" are the areas between the
-    strips and the interface.
+    strips at the two ends; the harvest area is white, the store area light grey; a light by
+    the nest wall, 0.4 m high, marks the nest (its position is not given: assumed). Zones do not
+    overlap: "harvest" and "store" are the areas between the strips and the interface.
     """
     strip, iface = 0.3, 0.5
     ix = harvest_length

@@ -18,7 +18,7 @@ import controllers
 from swarm_mj import actuation, odometry, seeding
 from swarm_mj.arena import ArenaLayout, build_arena
 from swarm_mj.config import Config, SwarmConfig
-from swarm_mj.control import GRIP_NONE, Command, Controller, Observation
+from swarm_mj.control import GRIP_NONE, GRIP_OK, Command, Controller, Observation
 from swarm_mj.geometry import Shapes
 from swarm_mj.gripper import Grippers
 from swarm_mj.robots import RobotType, object_spec, robot_spec, robot_type, yaw_quat
@@ -338,6 +338,7 @@ class World:
         self.ticks = 0
         self.physics_steps = 0
         self.events: list[dict] = []
+        self.virtual_holding = np.zeros(self.n_robots, bool)
         self.scenario.initialize_episode(self)
 
     def set_poses(self, group: Group, poses: np.ndarray, rows: np.ndarray | None = None) -> None:
@@ -445,7 +446,7 @@ class World:
         obs = Observation(
             t=self.time,
             dt=self.control_period,
-            holding=self.grippers.held[group.robots] >= 0,
+            holding=self.holding(group.robots),
             grip_result=group.grip_result.copy(),
             odometry=group.odometry.copy(),
             proximity=s.proximity(mine, shapes, self._snapshot[3]),
@@ -462,32 +463,70 @@ class World:
         }
         return obs
 
+    def holding(self, robots: np.ndarray) -> np.ndarray:
+        """Whether ``robots`` hold an object: in the gripper, or abstract (scenario's flag)."""
+        return (self.grippers.held[robots] >= 0) | self.virtual_holding[robots]
+
+    def grip_physical(self, group: Group, rows: np.ndarray) -> np.ndarray:
+        """Close the grippers of ``rows`` of ``group`` on the objects in reach (hand-overs included)."""
+        grippers = self.grippers
+        robots = group.robots[rows]
+        was_free = grippers.held[robots] < 0
+        holder_before = grippers.holder
+        result = grippers.grip(robots)
+        for r in robots[(result == GRIP_OK) & was_free]:
+            obj = int(grippers.held[r])
+            prev = holder_before[obj]
+            if prev >= 0:
+                self.log_event(int(r), "hand-over", f"{self.objects.names[obj]} from {self.robot_name(prev)}")
+            else:
+                self.log_event(int(r), "grip", self.objects.names[obj])
+        return result
+
+    def release_physical(self, group: Group, rows: np.ndarray) -> None:
+        """Open the grippers of ``rows`` of ``group``; objects stay where they are."""
+        grippers = self.grippers
+        robots = group.robots[rows]
+        for r in robots[grippers.held[robots] >= 0]:
+            self.log_event(int(r), "drop", self.objects.names[grippers.held[r]])
+        grippers.release(robots)
+
+    def return_object(self, index: int) -> None:
+        """Put object ``index`` back at its home (a source replenished), at rest."""
+        a, v = self.objects.qpos_adr[index], self.objects.dof_adr[index]
+        holders = np.flatnonzero(self.grippers.held == index)
+        if len(holders):
+            self.grippers.release(holders)
+        self.data.qpos[a : a + 7] = [*self.objects.home[index], 0.0, 1.0, 0.0, 0.0, 0.0]
+        self.data.qvel[v : v + 6] = 0.0
+
+    def set_layout(self, layout: ArenaLayout) -> None:
+        """Change the floor zones during a run (same size and zone names), in renders too."""
+        if layout.size != self.layout.size or [z.name for z in layout.zones] != [z.name for z in self.layout.zones]:
+            raise ValueError("set_layout: the new layout must keep the arena size and the zone names")
+        m = self.model
+        for z in layout.zones:
+            gid = m.geom(f"zone_{z.name}").id
+            x0, y0, x1, y1 = z.rect
+            m.geom_size[gid, :2] = [(x1 - x0) / 2, (y1 - y0) / 2]
+            m.geom_pos[gid, :2] = [(x0 + x1) / 2, (y0 + y1) / 2]
+            m.geom_rgba[gid, :3] = z.grey
+        self.layout = layout
+
     def actuate(self, group: Group, cmd: Command) -> None:
         """Apply one tick's commands: gripper, LEDs, odometry, then track speeds."""
         n = group.n
         group.grip_result[:] = GRIP_NONE
-        grippers = self.grippers
         if cmd.release is not None and np.any(cmd.release):
-            robots = group.robots[np.asarray(cmd.release, bool)]
-            for r in robots[grippers.held[robots] >= 0]:
-                self.log_event(int(r), "drop", self.objects.names[grippers.held[r]])
-            grippers.release(robots)
+            self.scenario.release(self, group, np.flatnonzero(np.asarray(cmd.release, bool)))
         if cmd.grip is not None and np.any(cmd.grip):
             rows = np.flatnonzero(np.asarray(cmd.grip, bool))
-            was_free = grippers.held[group.robots[rows]] < 0
-            holder_before = grippers.holder
-            result = grippers.grip(group.robots[rows])
+            was_free = ~self.holding(group.robots[rows])
+            result = self.scenario.grip(self, group, rows)
             group.grip_result[rows] = result
-            fresh = rows[(result > 0) & was_free]
+            fresh = rows[(result == GRIP_OK) & was_free]
             if len(fresh):
                 group.resample_mu(fresh)
-                for r in group.robots[fresh]:
-                    obj = int(grippers.held[r])
-                    prev = holder_before[obj]
-                    if prev >= 0:
-                        self.log_event(int(r), "hand-over", f"{self.objects.names[obj]} from {self.robot_name(prev)}")
-                    else:
-                        self.log_event(int(r), "grip", self.objects.names[obj])
         if cmd.leds is not None:
             group.led_rgb[:] = np.broadcast_to(cmd.leds, (n, 3))
             self.model.geom_rgba[group.led_geoms, :3] = group.led_rgb[:, None, :]

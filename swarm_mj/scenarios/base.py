@@ -48,6 +48,17 @@ class Scenario:
         """The run's result (summary.json ``metrics``); by default the last sample's metrics."""
         return self.metrics(world)
 
+    def grip(self, world: World, group, rows: np.ndarray) -> np.ndarray:
+        """Robots ``rows`` of ``group`` ask to grip; returns a GRIP_* result per row.
+
+        By default the physical gripper acts; scenarios with abstract objects override this.
+        """
+        return world.grip_physical(group, rows)
+
+    def release(self, world: World, group, rows: np.ndarray) -> None:
+        """Robots ``rows`` of ``group`` open their grippers."""
+        world.release_physical(group, rows)
+
     def carrying(self, world: World) -> np.ndarray:
         """(N,) bool: whether each robot carries an object (abstract objects override this)."""
         return world.grippers.held >= 0

@@ -1,0 +1,271 @@
+"""Brutschy et al. 2012: task allocation to sequentially interdependent tasks from interface delays.
+
+Harvesters fetch objects at the source (away from the light) and bring them to the task
+interface (black floor), where they wait for a storer; storers wait in the interface, take the
+object, bring it to the nest (towards the light) and come back (Fig. 7). While waiting in the
+interface a robot may switch task with the probability of Eqs. 1-5; a switch costs c_s seconds.
+
+Three variants share the state machine (``mode``):
+    method: the paper's method (registered as "interface_delay");
+    fixed:  a fixed allocation, ``n_store`` storers, no switching ("fixed_allocation");
+    single: one group, every robot does both subtasks and pays c_s at the interface each time
+            ("single_group"); it never transfers.
+
+LED colours (what other robots' cameras see): harvester green, harvester carrying yellow,
+storer blue, storer carrying cyan, switching red.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from controllers.behaviours import goal_with_avoidance, light_direction, steer, wrap
+from swarm_mj.control import Command, Controller, Observation
+
+HARVEST, STORE = 0, 1
+
+(TO_SOURCE, HARVESTING, TO_INTERFACE_H, WAIT_H, TO_NEST, STORING, TO_INTERFACE_S, WAIT_S, SWITCHING) = range(9)
+STATES = (
+    "to_source",
+    "harvesting",
+    "to_interface_h",
+    "wait_h",
+    "to_nest",
+    "storing",
+    "to_interface_s",
+    "wait_s",
+    "switching",
+)
+
+LED = {
+    "harvester": (0.0, 1.0, 0.0),
+    "harvester_carrying": (1.0, 1.0, 0.0),
+    "storer": (0.0, 0.0, 1.0),
+    "storer_carrying": (0.0, 1.0, 1.0),
+    "switching": (1.0, 0.0, 0.0),
+}
+
+# Ground levels (Brutschy 2012, Sect. 5.1: interface black, source and nest grey, harvest white,
+# store light grey); thresholds midway between the levels, wide enough for 10 % noise.
+BLACK_BELOW = 0.25
+GREY_RANGE = (0.35, 0.62)
+WHITE_ABOVE = 0.87
+LIGHT_GREY_RANGE = (0.62, 0.87)
+#: Floor codes of the last floor crossed before a grey strip: the source lies beyond the white
+#: harvest area, the nest beyond the light-grey store area.
+FLOOR_UNKNOWN, FLOOR_WHITE, FLOOR_LIGHT_GREY = -1, 0, 1
+#: Below this strength the light is taken as unseen (hidden by other robots).
+LIGHT_SEEN = 0.01
+
+
+def switch_probability(d, d_own, d_other, m: float, k: float, gamma: float) -> np.ndarray:
+    """Brutschy 2012, Eqs. 2-5: probability of switching from subtask i to j in one control cycle.
+
+    Args:
+        d: d_ij, the interface delay so far, s (control cycles / nu).
+        d_own: the robot's average interface delay in its own subtask, d^_ij, s.
+        d_other: its average interface delay in the other subtask, d^_ji, s.
+        m: shift of the sigmoid; k: its steepness; gamma: the largest probability per cycle.
+
+    Returns:
+        p_ij = gamma / (1 + exp(-theta)), theta = (d / r - m) / k, r = d^_ij max(d^_ij, d^_ji) / d^_ji.
+    """
+    d, d_own, d_other = (np.asarray(x, float) for x in (d, d_own, d_other))
+    r = d_own * np.maximum(d_own, d_other) / d_other  # Eqs. 4-5
+    theta = (d / r - m) / k  # Eq. 3
+    return gamma / (1.0 + np.exp(-theta))  # Eq. 2
+
+
+def cumulative_switch_probability(
+    cycles: int, nu: float, d_own, d_other, m: float, k: float, gamma: float
+) -> np.ndarray:
+    """Brutschy 2012, Eq. 1: P_ij, the probability of having switched within ``cycles`` control
+    cycles of waiting (nu = control frequency, Hz)."""
+    q = np.arange(1, cycles + 1)
+    p = switch_probability(q / nu, d_own, d_other, m, k, gamma)
+    return 1.0 - np.prod(1.0 - p)
+
+
+class InterfaceDelay(Controller):
+    """The harvester/storer controller of Brutschy 2012 (Fig. 7), batched over the group.
+
+    Params:
+        mode: "method", "fixed" or "single" (see the module docstring).
+        m, k, gamma: the method's shift, steepness and largest per-cycle probability (Eqs. 2-3).
+        switch_cost: c_s, seconds a robot waits after switching.
+        speed: cruise speed, m/s.
+        n_store: storers at the start (default: all: the robots start in the nest).
+        transfer_reach: centre distance at which a storer takes a harvester's object, m.
+        delay_init: (low, high] of the uniform start values of the average delays, s.
+    """
+
+    STATES = STATES
+    PARAMS = {
+        "mode": "method",
+        "m": 8.0,
+        "k": 1.0,
+        "gamma": 0.01,
+        "switch_cost": 30.0,
+        "speed": 0.1,
+        "n_store": None,
+        "transfer_reach": 0.14,
+        "delay_init": [0.0, 10.0],
+    }
+
+    def __init__(self, n, robot, params, rng):
+        super().__init__(n, robot, params, rng)
+        if self.params["mode"] not in ("method", "fixed", "single"):
+            raise ValueError(f"controller param mode = {self.params['mode']!r}: allowed method, fixed, single")
+        n_store = self.params["n_store"]
+        if n_store is not None and not 0 <= int(n_store) <= n:
+            raise ValueError(f"controller param n_store = {n_store} must be in [0, {n}]")
+        self.reset(None)
+
+    @property
+    def task(self) -> np.ndarray:
+        """(n,) the subtask each robot works on: 0 harvest, 1 store (Brutschy's g_h, g_s)."""
+        return self.role
+
+    def reset(self, ids=None) -> None:
+        n = self.n
+        ids = np.arange(n) if ids is None else np.asarray(ids)
+        if not hasattr(self, "role"):
+            self.role = np.zeros(n, dtype=np.int8)
+            self.wait = np.zeros(n)  # seconds in the current wait / switch
+            self.d_hat = np.zeros((n, 2))  # average interface delay per subtask, s
+            self.state = np.zeros(n, dtype=np.int16)
+            self.last_delay = np.full(n, np.nan)
+            self.light_memory = np.zeros(n)  # last light bearing seen, in the odometry frame
+            self.last_floor = np.full(n, FLOOR_UNKNOWN, dtype=np.int8)
+        n_store = n if self.params["n_store"] is None else int(self.params["n_store"])
+        roles = np.where(np.arange(n) < n_store, STORE, HARVEST).astype(np.int8)
+        self.role[ids] = roles[ids]
+        lo, hi = self.params["delay_init"]
+        # U(lo, hi]: 1 - U[0, 1) lies in (0, 1]
+        self.d_hat[ids] = lo + (hi - lo) * (1.0 - self.rng.random((len(ids), 2)))
+        self.state[ids] = np.where(self.role[ids] == STORE, TO_INTERFACE_S, TO_SOURCE)
+        self.wait[ids] = 0.0
+        self.last_delay[ids] = np.nan
+        self.light_memory[ids] = 0.0
+        self.last_floor[ids] = FLOOR_UNKNOWN
+
+    # --- the state machine ------------------------------------------------------------------
+
+    def step(self, obs: Observation) -> Command:
+        p, n, dt = self.params, self.n, obs.dt
+        rt = self.robot
+        all_black = obs.ground.max(axis=1) < BLACK_BELOW
+        # every ground sensor on grey: a border between black and white averages to grey too
+        grey = np.all((obs.ground > GREY_RANGE[0]) & (obs.ground < GREY_RANGE[1]), axis=1)
+        white = obs.ground.min(axis=1) > WHITE_ABOVE
+        light_grey = np.all((obs.ground > LIGHT_GREY_RANGE[0]) & (obs.ground < LIGHT_GREY_RANGE[1]), axis=1)
+        self.last_floor[white] = FLOOR_WHITE
+        self.last_floor[light_grey] = FLOOR_LIGHT_GREY
+        self.last_floor[all_black] = FLOOR_UNKNOWN
+        # source and nest are both grey: what the robot crossed to get there tells them apart
+        source = grey & (self.last_floor == FLOOR_WHITE)
+        nest = grey & (self.last_floor == FLOOR_LIGHT_GREY)
+        light, strength = light_direction(obs, rt)
+        # a robot that loses sight of the light keeps its last bearing, turned by its odometry
+        yaw = obs.odometry[:, 2]
+        seen = strength > LIGHT_SEEN
+        self.light_memory = np.where(seen, wrap(light + yaw), self.light_memory)
+        light = np.where(seen, light, wrap(self.light_memory - yaw))
+        holding = obs.holding
+        s = self.state
+        self.last_delay[:] = np.nan
+
+        # transitions ------------------------------------------------------------------------
+        # harvesters
+        s[(s == TO_SOURCE) & source] = HARVESTING
+        s[(s == HARVESTING) & holding] = TO_INTERFACE_H
+        arrive_h = (s == TO_INTERFACE_H) & all_black
+        s[arrive_h] = WAIT_H
+        self.wait[arrive_h] = 0.0
+        handed = (s == WAIT_H) & ~holding  # a storer took the object: subtask complete
+        self._complete(handed, HARVEST)
+        s[handed] = TO_SOURCE
+        # storers
+        s[(s == TO_NEST) & nest] = STORING
+        s[(s == STORING) & ~holding] = TO_INTERFACE_S
+        arrive_s = (s == TO_INTERFACE_S) & all_black
+        s[arrive_s] = WAIT_S
+        self.wait[arrive_s] = 0.0
+        received = (s == WAIT_S) & holding
+        self._complete(received, STORE)
+        s[received] = TO_NEST
+        # waiting, and switching
+        waiting = (s == WAIT_H) | (s == WAIT_S)
+        self.wait[waiting] += dt
+        if p["mode"] == "single":
+            switch = waiting.copy()  # one group: every arrival at the interface is a task switch
+        elif p["mode"] == "method":
+            own = self.d_hat[np.arange(n), self.role]
+            other = self.d_hat[np.arange(n), 1 - self.role]
+            prob = switch_probability(self.wait, own, other, p["m"], p["k"], p["gamma"])
+            switch = waiting & (self.rng.random(n) < prob)
+        else:
+            switch = np.zeros(n, bool)
+        if np.any(switch):
+            self.role[switch] = 1 - self.role[switch]
+            s[switch] = SWITCHING
+            self.wait[switch] = 0.0
+        switching = s == SWITCHING
+        self.wait[switching] += dt * (~switch[switching])
+        done = switching & (self.wait >= p["switch_cost"])
+        s[done & (self.role == STORE) & holding] = TO_NEST
+        s[done & (self.role == STORE) & ~holding] = WAIT_S
+        s[done & (self.role == HARVEST) & holding] = WAIT_H
+        s[done & (self.role == HARVEST) & ~holding] = TO_SOURCE
+        self.wait[done] = 0.0
+
+        # actions ----------------------------------------------------------------------------
+        goal = np.where(np.isin(s, (TO_INTERFACE_H, TO_NEST)), light, wrap(light + np.pi))
+        left, right = steer(goal_with_avoidance(goal, obs, rt), p["speed"])
+        still = np.isin(s, (HARVESTING, STORING, WAIT_H, SWITCHING))
+        grip = s == HARVESTING
+        release = s == STORING
+        # storers in the interface look for a waiting harvester (a yellow blob) and go to it
+        searching = s == WAIT_S
+        if np.any(searching):
+            b = obs.blobs
+            yellow = b.valid & (b.colour[..., 0] > 0.5) & (b.colour[..., 1] > 0.5) & (b.colour[..., 2] < 0.5)
+            dist = np.where(yellow, b.distance, np.inf)
+            best = np.argmin(dist, axis=1)
+            d_best = dist[np.arange(n), best]
+            seen = searching & np.isfinite(d_best)
+            bearing = b.bearing[np.arange(n), best]
+            l_go, r_go = steer(bearing, 0.5 * p["speed"], turn_in_place=np.radians(30))
+            close = seen & (d_best <= p["transfer_reach"])
+            left = np.where(seen, l_go, left)
+            right = np.where(seen, r_go, right)
+            # nobody in sight: stay in the interface, turning slowly; out of it: back in
+            idle = searching & ~seen
+            left = np.where(idle, -0.2 * p["speed"], left)
+            right = np.where(idle, 0.2 * p["speed"], right)
+            out_white, out_grey = idle & white, idle & light_grey
+            if np.any(out_white | out_grey):
+                back = np.where(out_white, light, wrap(light + np.pi))
+                l_back, r_back = steer(goal_with_avoidance(back, obs, rt), 0.5 * p["speed"])
+                left = np.where(out_white | out_grey, l_back, left)
+                right = np.where(out_white | out_grey, r_back, right)
+            still |= close
+            grip = grip | close
+        left = np.where(still, 0.0, left)
+        right = np.where(still, 0.0, right)
+        return Command(left=left, right=right, grip=grip, release=release, leds=self._leds(holding))
+
+    def _complete(self, rows: np.ndarray, task: int) -> None:
+        """Brutschy 2012, Sect. 3.2.2: d^ <- 0.2 d^ + 0.8 d when a subtask completes."""
+        if np.any(rows):
+            self.d_hat[rows, task] = 0.2 * self.d_hat[rows, task] + 0.8 * self.wait[rows]
+            self.last_delay[rows] = self.wait[rows]
+
+    def _leds(self, holding: np.ndarray) -> np.ndarray:
+        names = np.where(
+            self.role == HARVEST,
+            np.where(holding, "harvester_carrying", "harvester"),
+            np.where(holding, "storer_carrying", "storer"),
+        )
+        names = np.where(self.state == SWITCHING, "switching", names)
+        return np.array([LED[k] for k in names])

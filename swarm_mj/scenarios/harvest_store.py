@@ -1,0 +1,224 @@
+"""Brutschy et al. 2012's foraging task partitioned at a task interface (ARGoS loop functions).
+
+Objects are abstract by default, as in the paper's simulation: a robot carries one or none, a
+flag that reaches its controller as the gripper's reading. A harvester that grips in the source
+gets an object (the source never empties); a robot that releases an object in the nest stores
+it (P += 1); a storer that grips in the interface next to a stationary robot carrying an object
+takes it after ``transfer_time`` seconds (a transfer). With ``objects = "physical"`` real
+object bodies are gripped, handed over and dropped through the gripper; dropped in the nest,
+an object is counted and goes back to the source.
+
+Metrics every sample (metrics.csv): objects_collected (P), n_harvest, n_store,
+allocation_ratio (R = N_s / N), switches (cumulative). Final metrics (summary.json):
+objects_collected, allocation_ratio_final, mae (Eq. 6 against ``r_opt``), switches_total
+(S_tot), switches_per_window (S_dt, windows of ``switch_window`` seconds) and, with an
+interface move, mae before and after it.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from swarm_mj.arena import brutschy2012
+from swarm_mj.control import GRIP_NONE, GRIP_NOTHING_IN_REACH, GRIP_OK
+from swarm_mj.scenarios.base import Scenario
+
+if TYPE_CHECKING:
+    from swarm_mj.world import World
+
+
+def mean_absolute_error(ratios: np.ndarray, r_opt: float) -> float:
+    """Brutschy 2012, Eq. 6: MAE = (1/M) sum_t |R_t - R_opt| over the M samples."""
+    ratios = np.asarray(ratios, float)
+    return float(np.mean(np.abs(ratios - r_opt))) if len(ratios) else float("nan")
+
+
+class HarvestStore(Scenario):
+    PARAMS: dict[str, Any] = {
+        "objects": "abstract",  # or "physical"
+        "r_opt": 0.67,  # optimal allocation ratio for the MAE (Eq. 6)
+        "transfer_time": 2.0,  # s a transfer takes
+        "transfer_reach": 0.2,  # m, centre distance of giver and taker
+        "interface_move_time": None,  # s: move the interface then (Fig. 13)
+        "interface_move_to": 1.5,  # m: the new harvest length
+        "r_opt_after": 0.67,  # R_opt after the move
+        "switch_window": 120.0,  # s, the S_dt window (S_2min)
+        "ratio_period": 5.0,  # s between samples of R for the MAE (the paper's 5 s)
+    }
+
+    def __init__(self, params):
+        super().__init__(params)
+        if self.params["objects"] not in ("abstract", "physical"):
+            raise ValueError(f"scenario objects = {self.params['objects']!r}: allowed abstract, physical")
+
+    # --- lifecycle ----------------------------------------------------------------------------
+
+    def initialize_episode(self, world: World) -> None:
+        n = world.n_robots
+        self.collected = 0
+        self.switch_times: list[float] = []
+        self.ratios: list[tuple[float, float]] = []
+        self.pending: dict[int, tuple[int, float]] = {}  # taker -> (giver, time the transfer completes)
+        self.moved = False
+        self.prev_task = self._tasks(world)
+        self.next_ratio = 0.0
+        world.virtual_holding = np.zeros(n, bool)
+
+    def _tasks(self, world: World) -> np.ndarray:
+        return np.concatenate([np.asarray(getattr(g.controller, "task", np.full(g.n, -1))) for g in world.groups])
+
+    def before_step(self, world: World) -> None:
+        t = self.params["interface_move_time"]
+        if t is not None and not self.moved and world.time >= t - 1e-9:
+            world.set_layout(brutschy2012(self.params["interface_move_to"], *world.layout.size))
+            self.moved = True
+            world.log_event(0, "interface moved", f"harvest length {self.params['interface_move_to']} m")
+
+    def after_step(self, world: World) -> None:
+        task = self._tasks(world)
+        switched = np.flatnonzero((task != self.prev_task) & (self.prev_task >= 0))
+        for r in switched:
+            self.switch_times.append(world.time)
+            world.log_event(int(r), "task switch", "to store" if task[r] == 1 else "to harvest")
+        self.prev_task = task.copy()
+        if world.time >= self.next_ratio - 1e-9:
+            self.ratios.append((world.time, self._ratio(task)))
+            self.next_ratio += self.params["ratio_period"]
+        for g in world.groups:
+            delays = getattr(g.controller, "last_delay", None)
+            if delays is not None:
+                for row in np.flatnonzero(np.isfinite(delays)):
+                    task_name = "harvest" if task[g.robots[row]] == 0 else "store"
+                    world.log_event(int(g.robots[row]), "interface delay", f"{delays[row]:.1f} s ({task_name})")
+
+    @staticmethod
+    def _ratio(task: np.ndarray) -> float:
+        known = task >= 0
+        return float(np.mean(task[known] == 1)) if np.any(known) else float("nan")
+
+    # --- objects --------------------------------------------------------------------------------
+
+    def carrying(self, world: World) -> np.ndarray:
+        if self.params["objects"] == "physical":
+            return world.grippers.held >= 0
+        return world.virtual_holding.copy()
+
+    def _in_zone(self, world: World, robots: np.ndarray, zone: str) -> np.ndarray:
+        poses, _ = world.shapes()
+        return world.layout.zone(zone).contains(poses[robots, :2])
+
+    def grip(self, world: World, group, rows: np.ndarray) -> np.ndarray:
+        if self.params["objects"] == "physical":
+            return super().grip(world, group, rows)
+        robots = group.robots[rows]
+        holding = world.virtual_holding
+        result = np.full(len(rows), GRIP_NOTHING_IN_REACH, dtype=np.int8)
+        result[holding[robots]] = GRIP_OK
+        free = ~holding[robots]
+        in_source = self._in_zone(world, robots, "source") & free
+        holding[robots[in_source]] = True
+        result[in_source] = GRIP_OK
+        for r in robots[in_source]:
+            world.log_event(int(r), "harvest")
+        in_iface = np.flatnonzero(self._in_zone(world, robots, "interface") & free)
+        if len(in_iface):
+            poses, _ = world.shapes()
+            moving = self._moving(world)
+            for i in in_iface:
+                r = int(robots[i])
+                result[i] = self._transfer(world, r, poses, moving)
+        return result
+
+    def _moving(self, world: World) -> np.ndarray:
+        out = np.zeros(world.n_robots, bool)
+        for g in world.groups:
+            if g.command is not None:
+                out[g.robots] = (np.abs(g.command.left) + np.abs(g.command.right)) > 1e-6
+        return out
+
+    def _transfer(self, world: World, taker: int, poses: np.ndarray, moving: np.ndarray) -> int:
+        holding = world.virtual_holding
+        reach = self.params["transfer_reach"]
+        if taker in self.pending:
+            giver, done_at = self.pending[taker]
+            close = np.linalg.norm(poses[giver, :2] - poses[taker, :2]) <= reach
+            if not (holding[giver] and close and not moving[giver]):
+                del self.pending[taker]
+                return GRIP_NOTHING_IN_REACH
+            if world.time + 1e-9 >= done_at:
+                del self.pending[taker]
+                holding[giver], holding[taker] = False, True
+                world.log_event(taker, "transfer", f"from {world.robot_name(giver)}")
+                return GRIP_OK
+            return GRIP_NONE
+        dist = np.linalg.norm(poses[:, :2] - poses[taker, :2], axis=1)
+        busy = {g for g, _ in self.pending.values()}
+        ok = holding & ~moving & (dist <= reach) & (np.arange(len(dist)) != taker)
+        ok &= self._in_zone(world, np.arange(len(dist)), "interface")
+        ok[list(busy)] = False
+        if not np.any(ok):
+            return GRIP_NOTHING_IN_REACH
+        giver = int(np.argmin(np.where(ok, dist, np.inf)))
+        self.pending[taker] = (giver, world.time + self.params["transfer_time"])
+        return self._transfer(world, taker, poses, moving) if self.params["transfer_time"] <= 0 else GRIP_NONE
+
+    def release(self, world: World, group, rows: np.ndarray) -> None:
+        robots = group.robots[rows]
+        in_nest = self._in_zone(world, robots, "nest")
+        if self.params["objects"] == "physical":
+            held = world.grippers.held[robots]
+            super().release(world, group, rows)
+            for r, o, nest in zip(robots, held, in_nest, strict=True):
+                if o >= 0 and nest:
+                    self.collected += 1
+                    world.log_event(int(r), "store", world.objects.names[o])
+                    world.return_object(int(o))
+            return
+        holding = world.virtual_holding
+        for r, nest in zip(robots, in_nest, strict=True):
+            if holding[r]:
+                holding[r] = False
+                if nest:
+                    self.collected += 1
+                    world.log_event(int(r), "store")
+                else:
+                    world.log_event(int(r), "drop", "outside the nest: lost")
+
+    # --- metrics --------------------------------------------------------------------------------
+
+    def metrics(self, world: World) -> dict[str, float]:
+        task = self._tasks(world)
+        return {
+            "objects_collected": float(self.collected),
+            "n_harvest": float(np.sum(task == 0)),
+            "n_store": float(np.sum(task == 1)),
+            "allocation_ratio": self._ratio(task),
+            "switches": float(len(self.switch_times)),
+        }
+
+    def final_metrics(self, world: World) -> dict[str, Any]:
+        out: dict[str, Any] = dict(self.metrics(world))
+        t = np.array([r[0] for r in self.ratios])
+        ratio = np.array([r[1] for r in self.ratios])
+        out["allocation_ratio_final"] = out["allocation_ratio"]
+        move = self.params["interface_move_time"]
+        if move is None:
+            out["mae"] = mean_absolute_error(ratio, self.params["r_opt"])
+        else:
+            before = t < move
+            out["mae_before"] = mean_absolute_error(ratio[before], self.params["r_opt"])
+            out["mae_after"] = mean_absolute_error(ratio[~before], self.params["r_opt_after"])
+            out["mae"] = (
+                float(np.mean(np.abs(ratio - np.where(before, self.params["r_opt"], self.params["r_opt_after"]))))
+                if len(ratio)
+                else np.nan
+            )
+            out["allocation_ratio_before_move"] = float(ratio[before][-1]) if np.any(before) else np.nan
+        out["switches_total"] = float(len(self.switch_times))
+        window = self.params["switch_window"]
+        edges = np.arange(0.0, world.time + window, window)
+        counts, _ = np.histogram(self.switch_times, bins=edges) if len(edges) > 1 else (np.array([]), None)
+        out["switches_per_window"] = counts.astype(int).tolist()
+        return out
