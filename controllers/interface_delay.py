@@ -97,6 +97,7 @@ class InterfaceDelay(Controller):
         n_store: storers at the start (default: all: the robots start in the nest).
         transfer_reach: centre distance at which a storer takes a harvester's object, m.
         delay_init: (low, high] of the uniform start values of the average delays, s.
+        settle_time: s a harvester drives on into the interface before it stops to wait.
     """
 
     STATES = STATES
@@ -110,6 +111,7 @@ class InterfaceDelay(Controller):
         "n_store": None,
         "transfer_reach": 0.14,
         "delay_init": [0.0, 10.0],
+        "settle_time": 1.0,
     }
 
     def __init__(self, n, robot, params, rng):
@@ -220,9 +222,13 @@ class InterfaceDelay(Controller):
         self.wait[done] = 0.0
 
         # actions ----------------------------------------------------------------------------
-        goal = np.where(np.isin(s, (TO_INTERFACE_H, TO_NEST)), light, wrap(light + np.pi))
+        goal = np.where(np.isin(s, (TO_INTERFACE_H, TO_NEST, WAIT_H)), light, wrap(light + np.pi))
         left, right = steer(goal_with_avoidance(goal, obs, rt), p["speed"])
         still = np.isin(s, (HARVESTING, STORING, WAIT_H, SWITCHING))
+        # harvesters settle one second into the interface, and go back in if pushed out of it
+        wait_h = s == WAIT_H
+        moving_in = wait_h & ((all_black & (self.wait < p["settle_time"])) | white)
+        still &= ~moving_in
         grip = s == HARVESTING
         release = s == STORING
         # storers in the interface look for a waiting harvester (a yellow blob) and go to it

@@ -254,16 +254,17 @@ def build_arena(layout: ArenaLayout) -> mujoco.MjSpec:
 BRUTSCHY_GREY = {"source": 0.5, "nest": 0.5, "interface": 0.0, "harvest": 1.0, "store": 0.75}
 
 
-def brutschy2012(harvest_length: float, width: float = 4.5, height: float = 2.0) -> ArenaLayout:
+def brutschy2012(
+    harvest_length: float, width: float = 4.5, height: float = 2.0, strip: float = 0.3, iface: float = 0.5
+) -> ArenaLayout:
     """Brutschy 2012 simulation arena: source strip at x = 0, nest strip at x = width.
 
-    The task interface (0.5 m, black) is centred on the border between the harvest side
-    (``harvest_length`` from the source wall) and the store side; source and nest are 0.3 m grey
-    strips at the two ends; the harvest area is white, the store area light grey; a light by
+    The task interface (``iface`` = 0.5 m, black) is centred on the border between the harvest side
+    (``harvest_length`` from the source wall) and the store side; source and nest are grey strips
+    (``strip`` = 0.3 m) at the two ends; the harvest area is white, the store area light grey; a light by
     the nest wall, 0.4 m high, marks the nest (its position is not given: assumed). Zones do not
     overlap: "harvest" and "store" are the areas between the strips and the interface.
     """
-    strip, iface = 0.3, 0.5
     ix = harvest_length
     if not strip + iface / 2 <= ix <= width - strip - iface / 2:
         raise ValueError(f"harvest_length = {harvest_length}: must leave room for the source, nest and interface")
@@ -315,6 +316,9 @@ PRESETS: dict[str, Callable[..., ArenaLayout]] = {
     "brutschy2012-symmetric": lambda: brutschy2012(2.25),
     "brutschy2012-asymmetric": lambda: brutschy2012(1.5),
     "brutschy2012-asymmetric-mirrored": lambda: brutschy2012(3.0),
+    # Sect. 6, the real robots' arena: 2.95 x 1.25 m, source, nest and interface 0.4 m wide; the
+    # interface's position is not given (assumed: centred)
+    "brutschy2012-real": lambda: brutschy2012(1.475, 2.95, 1.25, strip=0.4, iface=0.4),
     **{
         name: (lambda size=size, source_distance=4.0: pini2013(size, source_distance))
         for name, size in PINI_SIZES.items()

@@ -88,7 +88,20 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--workers", type=int, help="local worker processes (default: the cores)")
     sweep.add_argument("--scheduler", metavar="ADDRESS", help="use an existing Dask cluster, e.g. tcp://host:8786")
     sweep.add_argument("--resume", action="store_true", help="run only what is missing in --out")
+    sweep.add_argument("--repetitions", type=int, help="replace the file's repetitions (seeds 1..R)")
+    sweep.add_argument(
+        "--grid",
+        action="append",
+        default=[],
+        metavar="KEY=[V,...]",
+        help="replace one grid entry, e.g. --grid 'swarm.0.params.m=[0, 8]' (repeatable)",
+    )
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    report = sub.add_parser("report", help="write a study's reproduction report from sweep outputs")
+    report.add_argument("study", type=Path, help="the study's folder, e.g. runs/brutschy2012")
+    report.add_argument("--from", dest="outputs", type=Path, nargs="+", required=True, help="sweep output folders")
+    report.add_argument("--figures", type=Path, help="where the PNG figures go (default: FIRST_OUTPUT/../figures)")
 
     view = sub.add_parser("view", help="open a recording in the Rerun viewer")
     view.add_argument("recording", type=Path)
@@ -145,7 +158,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         print(f"swarm-mj sweep: --workers {args.workers} must be >= 1", file=sys.stderr)
         return EXIT_USAGE
     try:
-        sweep = load_sweep(args.sweep)
+        sweep = load_sweep(args.sweep, args.repetitions, args.grid)
         table = run_sweep(sweep, args.out, args.workers, args.scheduler, args.resume, args.quiet)
     except ConfigError as exc:
         print(f"swarm-mj sweep: {exc}", file=sys.stderr)
@@ -159,6 +172,25 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     failed = int((table.status != "ok").sum()) if len(table) else 0
     if not args.quiet:
         print(f"{len(table)} runs ({failed} failed); results in {args.out}/runs.parquet and {args.out}/summary.csv")
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from swarm_mj.reports import REPORTS
+
+    name = args.study.resolve().name
+    if name not in REPORTS:
+        print(f"swarm-mj report: no report for study {name!r}; allowed: {', '.join(REPORTS)}", file=sys.stderr)
+        return EXIT_USAGE
+    for out in args.outputs:
+        if not (out / "sweep.json").is_file() or not (out / "runs.parquet").is_file():
+            print(
+                f"swarm-mj report: {out} is not a finished sweep output (no sweep.json / runs.parquet)", file=sys.stderr
+            )
+            return EXIT_USAGE
+    figures = args.figures or args.outputs[0].resolve().parent / "figures"
+    path = REPORTS[name](args.study, list(args.outputs), figures)
+    print(f"wrote {path}; figures in {figures}")
     return 0
 
 
@@ -178,7 +210,7 @@ def cmd_view(args: argparse.Namespace) -> int:
 def main(argv: list[str] | None = None) -> None:
     signal.signal(signal.SIGTERM, _raise_interrupt)
     args = build_parser().parse_args(argv)
-    handler = {"run": cmd_run, "sweep": cmd_sweep, "view": cmd_view}[args.command]
+    handler = {"run": cmd_run, "sweep": cmd_sweep, "report": cmd_report, "view": cmd_view}[args.command]
     sys.exit(handler(args))
 
 

@@ -25,6 +25,7 @@ import json
 import math
 import os
 import time
+import tomllib
 import traceback
 from dataclasses import dataclass
 from pathlib import Path
@@ -110,10 +111,26 @@ def _key_exists(config: Config, key: str) -> bool:
     return True
 
 
-def load_sweep(path: Path | str) -> Sweep:
-    """Read and check a sweep file; errors name the key and what is allowed."""
+def load_sweep(path: Path | str, repetitions: int | None = None, grid: list[str] = ()) -> Sweep:
+    """Read and check a sweep file; errors name the key and what is allowed.
+
+    Args:
+        repetitions: replaces the file's repetitions (e.g. fewer seeds than a paper's 100).
+        grid: ``key=[v1, v2]`` assignments replacing (or adding) grid entries.
+    """
     path = Path(path)
     data = read_toml(path)
+    if repetitions is not None:
+        data["repetitions"] = repetitions
+    for assignment in grid:
+        key, sep, text = assignment.partition("=")
+        try:
+            values = tomllib.loads(f"v = {text}")["v"] if sep else None
+        except tomllib.TOMLDecodeError:
+            values = None
+        if not isinstance(values, list):
+            raise SweepError(f"--grid {assignment!r}: expected key=[value, ...]")
+        data.setdefault("grid", {})[key.strip()] = values
     unknown = set(data) - SWEEP_KEYS
     for key in sorted(unknown):
         close = difflib.get_close_matches(key, SWEEP_KEYS, n=1)

@@ -40,9 +40,14 @@ def _waiting_obs(n: int, t: float, dt: float) -> Observation:
     rt = robot_type("sbot")
     k = 16
     return Observation(
-        t=t, dt=dt, holding=np.zeros(n, bool), grip_result=np.full(n, GRIP_NONE, np.int8),
-        odometry=np.zeros((n, 3)), proximity=np.full((n, rt.n_proximity), rt.proximity_range),
-        light=np.zeros((n, rt.n_proximity)), ground=np.full((n, rt.n_ground), BLACK_BELOW / 10),
+        t=t,
+        dt=dt,
+        holding=np.zeros(n, bool),
+        grip_result=np.full(n, GRIP_NONE, np.int8),
+        odometry=np.zeros((n, 3)),
+        proximity=np.full((n, rt.n_proximity), rt.proximity_range),
+        light=np.zeros((n, rt.n_proximity)),
+        ground=np.full((n, rt.n_ground), BLACK_BELOW / 10),
         blobs=Blobs(np.full((n, k), np.inf), np.zeros((n, k)), np.zeros((n, k, 3)), np.zeros((n, k), bool)),
     )
 
@@ -51,8 +56,7 @@ def test_controller_switching_follows_eq_1():
     """Storers waiting in the interface with no harvester in sight: the fraction that has
     switched after q cycles matches Eq. 1's cumulative probability (Monte-Carlo, 20000 robots)."""
     n, dt = 20000, 0.2
-    ctrl = InterfaceDelay(n, robot_type("sbot"), {"m": 8, "k": 1, "delay_init": [5.0, 5.0]},
-                          np.random.default_rng(11))
+    ctrl = InterfaceDelay(n, robot_type("sbot"), {"m": 8, "k": 1, "delay_init": [5.0, 5.0]}, np.random.default_rng(11))
     ctrl.state[:] = WAIT_S
     switched_at = np.full(n, -1)
     for q in range(1, 301):  # 60 s

@@ -41,6 +41,7 @@ class HarvestStore(Scenario):
         "r_opt": 0.67,  # optimal allocation ratio for the MAE (Eq. 6)
         "transfer_time": 2.0,  # s a transfer takes
         "transfer_reach": 0.2,  # m, centre distance of giver and taker
+        "interface_margin": 0.15,  # m: transfers happen in the interface grown by this much
         "interface_move_time": None,  # s: move the interface then (Fig. 13)
         "interface_move_to": 1.5,  # m: the new harvest length
         "r_opt_after": 0.67,  # R_opt after the move
@@ -105,9 +106,9 @@ class HarvestStore(Scenario):
             return world.grippers.held >= 0
         return world.virtual_holding.copy()
 
-    def _in_zone(self, world: World, robots: np.ndarray, zone: str) -> np.ndarray:
+    def _in_zone(self, world: World, robots: np.ndarray, zone: str, margin: float = 0.0) -> np.ndarray:
         poses, _ = world.shapes()
-        return world.layout.zone(zone).contains(poses[robots, :2])
+        return world.layout.zone(zone).contains(poses[robots, :2], margin=-margin)
 
     def grip(self, world: World, group, rows: np.ndarray) -> np.ndarray:
         if self.params["objects"] == "physical":
@@ -122,7 +123,7 @@ class HarvestStore(Scenario):
         result[in_source] = GRIP_OK
         for r in robots[in_source]:
             world.log_event(int(r), "harvest")
-        in_iface = np.flatnonzero(self._in_zone(world, robots, "interface") & free)
+        in_iface = np.flatnonzero(self._in_zone(world, robots, "interface", self.params["interface_margin"]) & free)
         if len(in_iface):
             poses, _ = world.shapes()
             moving = self._moving(world)
@@ -156,7 +157,7 @@ class HarvestStore(Scenario):
         dist = np.linalg.norm(poses[:, :2] - poses[taker, :2], axis=1)
         busy = {g for g, _ in self.pending.values()}
         ok = holding & ~moving & (dist <= reach) & (np.arange(len(dist)) != taker)
-        ok &= self._in_zone(world, np.arange(len(dist)), "interface")
+        ok &= self._in_zone(world, np.arange(len(dist)), "interface", self.params["interface_margin"])
         ok[list(busy)] = False
         if not np.any(ok):
             return GRIP_NOTHING_IN_REACH
