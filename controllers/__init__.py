@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from controllers.constant import Constant
 from controllers.interface_delay import InterfaceDelay
+from controllers.random_walk import RandomWalk
 from swarm_mj.control import Controller
 
 
@@ -22,6 +23,7 @@ REGISTRY: dict[str, type[Controller]] = {
     "interface_delay": InterfaceDelay,
     "fixed_allocation": _variant("FixedAllocation", "fixed"),
     "single_group": _variant("SingleGroup", "single"),
+    "random_walk": RandomWalk,
 }
 
 

@@ -98,6 +98,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
 
+    bench = sub.add_parser("bench", help="real-time factors and cost breakdown of the benchmark cases")
+    bench.add_argument("--quick", action="store_true", help="shorter timed stretches")
+    bench.add_argument("--json", type=Path, help="also write the results as JSON")
+    bench.add_argument(
+        "--case",
+        action="append",
+        dest="cases",
+        metavar="NAME",
+        help="run only this case (repeatable): brutschy-18, pini-20, scale-18 ... scale-1000",
+    )
+    bench.add_argument("--fidelity", choices=["full", "fast"], action="append", help="only this fidelity")
+
     report = sub.add_parser("report", help="write a study's reproduction report from sweep outputs")
     report.add_argument("study", type=Path, help="the study's folder, e.g. runs/brutschy2012")
     report.add_argument("--from", dest="outputs", type=Path, nargs="+", required=True, help="sweep output folders")
@@ -175,6 +187,27 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_bench(args: argparse.Namespace) -> int:
+    from swarm_mj.bench import HEADER, machine, run_bench, scaling_exponent, write_json
+
+    info = machine()
+    print(f"machine: {info['cpu']}, {info['cores']} cores, Python {info['python']}")
+    print(HEADER)
+    try:
+        results = run_bench(args.cases, args.quick, tuple(args.fidelity or ("full", "fast")))
+    except ValueError as exc:
+        print(f"swarm-mj bench: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    for fidelity in ("full", "fast"):
+        p = scaling_exponent(results, fidelity)
+        if p is not None:
+            print(f"cost per physics step grows as N^{p:.2f} ({fidelity}, scale cases)")
+    if args.json:
+        write_json(results, args.json)
+        print(f"wrote {args.json}")
+    return 0
+
+
 def cmd_report(args: argparse.Namespace) -> int:
     from swarm_mj.reports import REPORTS
 
@@ -210,7 +243,9 @@ def cmd_view(args: argparse.Namespace) -> int:
 def main(argv: list[str] | None = None) -> None:
     signal.signal(signal.SIGTERM, _raise_interrupt)
     args = build_parser().parse_args(argv)
-    handler = {"run": cmd_run, "sweep": cmd_sweep, "report": cmd_report, "view": cmd_view}[args.command]
+    handler = {"run": cmd_run, "sweep": cmd_sweep, "bench": cmd_bench, "report": cmd_report, "view": cmd_view}[
+        args.command
+    ]
     sys.exit(handler(args))
 
 

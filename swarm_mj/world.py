@@ -9,6 +9,7 @@ Python runs once per group per tick, never per robot per physics step.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 
 import mujoco
@@ -296,6 +297,8 @@ class World:
         self._robot_height = np.concatenate([np.full(g.n, g.rtype.height) for g in self.groups])
         self._led_height = np.concatenate([np.full(g.n, g.rtype.led_height) for g in self.groups])
         self._snapshot: tuple | None = None
+        #: phase -> wall seconds, filled by tick when not None (swarm-mj bench)
+        self.timing: dict[str, float] | None = None
         robot_bodies = np.concatenate([g.body_ids for g in self.groups])
         gripper_local = np.concatenate(
             [np.tile(m.site_pos[m.site(f"{g.names[0]}/gripper").id], (g.n, 1)) for g in self.groups]
@@ -549,11 +552,39 @@ class World:
 
     def tick(self) -> None:
         """Advance one control period."""
+        if self.timing is not None:
+            return self._tick_timed(self.timing)
         self.scenario.before_step(self)
         for g in self.groups:
             self.actuate(g, g.controller.step(self.observe(g)))
         self.advance()
         self.scenario.after_step(self)
+
+    def _tick_timed(self, timing: dict[str, float]) -> None:
+        """``tick`` with the wall time of each phase added to ``timing`` (for the benchmark)."""
+        clock = time.perf_counter
+        t0 = clock()
+        self.scenario.before_step(self)
+        t1 = clock()
+        timing["scenario"] += t1 - t0
+        for g in self.groups:
+            t0 = clock()
+            obs = self.observe(g)
+            t1 = clock()
+            cmd = g.controller.step(obs)
+            t2 = clock()
+            self.actuate(g, cmd)
+            t3 = clock()
+            timing["sensors"] += t1 - t0
+            timing["controllers"] += t2 - t1
+            timing["actuation"] += t3 - t2
+        t0 = clock()
+        self.advance()
+        t1 = clock()
+        self.scenario.after_step(self)
+        t2 = clock()
+        timing["physics"] += t1 - t0
+        timing["scenario"] += t2 - t1
 
     def advance(self) -> None:
         """The physics of one control period: ``substeps`` calls of mj_step, in C."""

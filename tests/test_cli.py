@@ -279,3 +279,16 @@ def test_record_senses_puts_readings_in_the_recording(tmp_path):
     pd.testing.assert_frame_equal(
         pd.read_parquet(out / "trajectories.parquet"), pd.read_parquet(plain / "trajectories.parquet")
     )
+
+
+def test_bench_writes_json(tmp_path):
+    out = tmp_path / "bench.json"
+    assert cli("bench", "--quick", "--case", "scale-18", "--fidelity", "fast", "--json", out) == 0
+    results = json.loads(out.read_text())
+    assert len(results) == 1
+    r = results[0]
+    for key in ("case", "fidelity", "robots", "real_time_factor", "us_per_step", "share", "machine"):
+        assert key in r
+    assert set(r["share"]) >= {"physics", "sensors", "controllers", "scenario", "recording"}
+    assert abs(sum(r["share"].values()) - 1.0) < 1e-6 and r["robots"] == 18
+    assert cli("bench", "--case", "scale-7") == 2

@@ -198,3 +198,30 @@ def test_plot_helpers(local, tmp_path):
     assert grid.shape == (1, 2)
     plots.save(fig, tmp_path / "heat.png")
     assert (tmp_path / "band.png").stat().st_size > 1000 and (tmp_path / "heat.png").stat().st_size > 1000
+
+
+def test_repetitions_and_grid_overrides(tmp_path):
+    from swarm_mj.sweep import load_sweep
+
+    sweep = load_sweep(SWEEP, repetitions=3, grid=["swarm.0.params.right=[0.1, 0.15, 0.2]", "run.duration=[5]"])
+    assert sweep.seeds == [1, 2, 3] and len(sweep.points) == 3 and len(sweep.runs) == 9
+    assert all(p["run.duration"] == 5 for p in sweep.points)
+    out = tmp_path / "out"
+    assert (
+        cli(
+            "sweep",
+            SWEEP,
+            "--out",
+            out,
+            "--quiet",
+            "--workers",
+            "1",
+            "--repetitions",
+            "1",
+            "--grid",
+            "run.duration=[2]",
+        )
+        == 0
+    )
+    assert len(pd.read_parquet(out / "runs.parquet")) == 2
+    assert cli("sweep", SWEEP, "--out", tmp_path / "bad", "--quiet", "--grid", "run.duration=5") == 2

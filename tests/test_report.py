@@ -1,0 +1,66 @@
+"""The Brutschy 2012 report from small sweeps: every section and figure is produced."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+
+from swarm_mj.cli import main
+
+STUDY = Path(__file__).resolve().parent.parent / "runs" / "brutschy2012"
+
+
+def cli(*args) -> int:
+    with pytest.raises(SystemExit) as exc:
+        main([str(a) for a in args])
+    return exc.value.code
+
+
+@pytest.mark.slow
+def test_report_from_small_sweeps(tmp_path):
+    study = tmp_path / "brutschy2012"
+    shutil.copytree(STUDY, study)
+    (study / "REPORT.md").unlink(missing_ok=True)
+    outs = []
+    for name, extra in (
+        ("table1", ["--grid", "swarm.0.params.n_store=[6, 12]"]),
+        ("fig9", ["--grid", "swarm.0.params.switch_cost=[0, 30]"]),
+        ("fig11", []),
+        ("fig13", ["--grid", "scenario.interface_move_time=[30.0]"]),
+    ):
+        out = tmp_path / "out" / name
+        assert (
+            cli(
+                "sweep",
+                study / f"{name}.toml",
+                "--out",
+                out,
+                "--quiet",
+                "--workers",
+                "1",
+                "--repetitions",
+                "1",
+                "--grid",
+                "run.duration=[60]",
+                *extra,
+            )
+            == 0
+        )
+        outs.append(out)
+    figures = tmp_path / "figures"
+    assert cli("report", study, "--from", *outs, "--figures", figures) == 0
+    text = (study / "REPORT.md").read_text()
+    for heading in ("## Table 1", "## Fig. 9", "## Fig. 11", "## Fig. 13"):
+        assert heading in text
+    assert "0.91/0.95/0.97" in text  # the paper's numbers stand beside ours
+    for png in ("table1_fixed_allocations.png", "fig9_switching_cost.png", "fig11_shift.png", "fig13_adaptivity.png"):
+        assert (figures / png).stat().st_size > 1000
+
+
+def test_report_rejects_unknown_study_and_unfinished_outputs(tmp_path, capsys):
+    assert cli("report", tmp_path / "nostudy", "--from", tmp_path) == 2
+    assert "no report for study 'nostudy'" in capsys.readouterr().err
+    assert cli("report", STUDY, "--from", tmp_path) == 2
+    assert "not a finished sweep output" in capsys.readouterr().err
