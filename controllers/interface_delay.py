@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from controllers.behaviours import goal_with_avoidance, light_direction, steer, wrap
-from swarm_mj.control import Command, Controller, Observation
+from swarm_mj.control import GRIP_NOTHING_IN_REACH, Command, Controller, Observation
 
 HARVEST, STORE = 0, 1
 
@@ -56,6 +56,23 @@ LIGHT_GREY_RANGE = (0.62, 0.87)
 FLOOR_UNKNOWN, FLOOR_WHITE, FLOOR_LIGHT_GREY = -1, 0, 1
 #: Below this strength the light is taken as unseen (hidden by other robots).
 LIGHT_SEEN = 0.01
+
+
+def _object_blobs(blobs) -> np.ndarray:
+    """(n, k) blobs that are objects' colour marks: LED colours are pure (each channel 0 or 1),
+    marks are not."""
+    mid = (blobs.colour > 0.2) & (blobs.colour < 0.8)
+    return blobs.valid & mid.any(axis=2)
+
+
+def _nearest(blobs, mask: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For each robot, whether a blob in ``mask`` is seen (and the robot is in ``rows``), and the
+    nearest one's distance and bearing."""
+    dist = np.where(mask, blobs.distance, np.inf)
+    best = np.argmin(dist, axis=1)
+    idx = np.arange(len(best))
+    d = dist[idx, best]
+    return rows & np.isfinite(d), d, blobs.bearing[idx, best]
 
 
 def switch_probability(d, d_own, d_other, m: float, k: float, gamma: float) -> np.ndarray:
@@ -98,6 +115,7 @@ class InterfaceDelay(Controller):
         transfer_reach: centre distance at which a storer takes a harvester's object, m.
         delay_init: (low, high] of the uniform start values of the average delays, s.
         settle_time: s a harvester drives on into the interface before it stops to wait.
+        object_reach: camera distance at which a robot grips an object it approaches, m.
     """
 
     STATES = STATES
@@ -112,6 +130,7 @@ class InterfaceDelay(Controller):
         "transfer_reach": 0.14,
         "delay_init": [0.0, 10.0],
         "settle_time": 1.0,
+        "object_reach": 0.115,
     }
 
     def __init__(self, n, robot, params, rng):
@@ -231,18 +250,39 @@ class InterfaceDelay(Controller):
         still &= ~moving_in
         grip = s == HARVESTING
         release = s == STORING
-        # storers in the interface look for a waiting harvester (a yellow blob) and go to it
+        b = obs.blobs
+        objects = _object_blobs(b)
+        # harvesters in the source go for an object they see (physical objects); with none in
+        # sight they grip where they are (abstract objects), and search when that finds nothing
+        harvesting = s == HARVESTING
+        if np.any(harvesting & objects.any(axis=1)):
+            seen_o, d_o, b_o = _nearest(b, objects, harvesting)
+            l_go, r_go = steer(b_o, 0.5 * p["speed"], turn_in_place=np.radians(30))
+            left, right = np.where(seen_o, l_go, left), np.where(seen_o, r_go, right)
+            still &= ~seen_o
+            grip = (harvesting & ~seen_o) | (seen_o & (d_o <= p["object_reach"]))
+        lost = harvesting & ~objects.any(axis=1) & (obs.grip_result == GRIP_NOTHING_IN_REACH)
+        if np.any(lost):
+            left, right = np.where(lost, -0.3 * p["speed"], left), np.where(lost, 0.3 * p["speed"], right)
+            still &= ~lost
+        # storers in the interface look for a waiting harvester (a yellow blob), or for the object
+        # it holds (physical objects), and go to it
         searching = s == WAIT_S
         if np.any(searching):
-            b = obs.blobs
-            yellow = b.valid & (b.colour[..., 0] > 0.5) & (b.colour[..., 1] > 0.5) & (b.colour[..., 2] < 0.5)
-            dist = np.where(yellow, b.distance, np.inf)
-            best = np.argmin(dist, axis=1)
-            d_best = dist[np.arange(n), best]
-            seen = searching & np.isfinite(d_best)
-            bearing = b.bearing[np.arange(n), best]
+            yellow = b.valid & (b.colour[..., 0] > 0.5) & (b.colour[..., 1] > 0.8) & (b.colour[..., 2] < 0.5)
+            seen, d_best, bearing = _nearest(b, yellow, searching)
+            reach = np.full(n, float(p["transfer_reach"]))
+            # an object is worth going for only in a waiting harvester's gripper (next to a yellow blob)
+            dist = np.where(b.valid, b.distance, 1e6)
+            xy = np.stack([dist * np.cos(b.bearing), dist * np.sin(b.bearing)], axis=-1)
+            near = np.linalg.norm(xy[:, :, None] - xy[:, None, :], axis=-1) < 0.2
+            offered = objects & (near & yellow[:, None, :]).any(axis=2)
+            seen_o, d_o, b_o = _nearest(b, offered, searching)
+            d_best, bearing = np.where(seen_o, d_o, d_best), np.where(seen_o, b_o, bearing)
+            reach = np.where(seen_o, p["object_reach"], reach)
+            seen |= seen_o
             l_go, r_go = steer(bearing, 0.5 * p["speed"], turn_in_place=np.radians(30))
-            close = seen & (d_best <= p["transfer_reach"])
+            close = seen & (d_best <= reach)
             left = np.where(seen, l_go, left)
             right = np.where(seen, r_go, right)
             # nobody in sight: stay in the interface, turning slowly; out of it: back in

@@ -406,7 +406,8 @@ class World:
                 centres=np.vstack([poses[:, :2], objs[:, :2]]),
                 radii=np.concatenate([self._robot_radius, self.objects.radius]),
                 heights=np.concatenate([self._robot_height, objs[:, 2] + self.objects.height]),
-                owner=np.concatenate([np.arange(self.n_robots), np.full(self.objects.n, -1)]),
+                # an object in a gripper belongs to its holder: the holder's own senses skip it
+                owner=np.concatenate([np.arange(self.n_robots), self.grippers.holder]),
                 seg_a=self._walls[0],
                 seg_b=self._walls[1],
                 seg_height=self._walls[2],
@@ -494,13 +495,13 @@ class World:
             self.log_event(int(r), "drop", self.objects.names[grippers.held[r]])
         grippers.release(robots)
 
-    def return_object(self, index: int) -> None:
-        """Put object ``index`` back at its home (a source replenished), at rest."""
+    def move_object(self, index: int, xy) -> None:
+        """Put object ``index`` upright and at rest at ``xy`` (m), out of any gripper."""
         a, v = self.objects.qpos_adr[index], self.objects.dof_adr[index]
         holders = np.flatnonzero(self.grippers.held == index)
         if len(holders):
             self.grippers.release(holders)
-        self.data.qpos[a : a + 7] = [*self.objects.home[index], 0.0, 1.0, 0.0, 0.0, 0.0]
+        self.data.qpos[a : a + 7] = [xy[0], xy[1], 0.0, 1.0, 0.0, 0.0, 0.0]
         self.data.qvel[v : v + 6] = 0.0
 
     def set_layout(self, layout: ArenaLayout) -> None:

@@ -101,3 +101,18 @@ def test_single_group_never_transfers():
     kinds = {e["kind"] for e in world.events}
     assert "transfer" not in kinds and "store" in kinds
     assert metrics.objects_collected.iloc[-1] > 5
+
+
+@pytest.mark.slow
+def test_physical_objects_are_harvested_handed_over_and_stored():
+    config = load_config("runs/brutschy2012/physical.toml", ["run.duration=420"])
+    world = World(config)
+    sampler = Sampler(world)
+    simulate(world, sampler)
+    kinds = pd.Series([e["kind"] for e in world.events]).value_counts()
+    assert kinds.get("grip", 0) >= 3 and kinds.get("hand-over", 0) >= 2 and kinds.get("store", 0) >= 2, kinds
+    assert world.scenario.collected == kinds["store"]
+    # every object is somewhere sensible: in a gripper, in the arena, or waiting to go back
+    pos = world.object_positions()
+    inside = (pos[:, 0] >= 0) & (pos[:, 0] <= 4.5) & (pos[:, 1] >= 0) & (pos[:, 1] <= 2.0)
+    assert np.all(inside | np.isin(np.arange(world.objects.n), world.scenario.returning))

@@ -65,12 +65,15 @@ class HarvestStore(Scenario):
         self.moved = False
         self.prev_task = self._tasks(world)
         self.next_ratio = 0.0
+        self.returning: list[int] = []  # stored physical objects waiting for room at the source
         world.virtual_holding = np.zeros(n, bool)
 
     def _tasks(self, world: World) -> np.ndarray:
         return np.concatenate([np.asarray(getattr(g.controller, "task", np.full(g.n, -1))) for g in world.groups])
 
     def before_step(self, world: World) -> None:
+        if self.returning:
+            self._replenish(world)
         t = self.params["interface_move_time"]
         if t is not None and not self.moved and world.time >= t - 1e-9:
             world.set_layout(brutschy2012(self.params["interface_move_to"], *world.layout.size))
@@ -132,6 +135,18 @@ class HarvestStore(Scenario):
                 result[i] = self._transfer(world, r, poses, moving)
         return result
 
+    def _replenish(self, world: World) -> None:
+        """The source never empties: a stored object reappears at its place there when no robot
+        or object is on that place."""
+        poses, shapes = world.shapes()
+        for o in list(self.returning):
+            home = world.objects.home[o]
+            gap = np.linalg.norm(shapes.centres - home, axis=1) - shapes.radii
+            if np.all(gap > world.objects.radius[o] + 0.01):
+                world.move_object(o, home)
+                self.returning.remove(o)
+                world._snapshot = None  # the obstacles changed within the tick
+
     def _moving(self, world: World) -> np.ndarray:
         out = np.zeros(world.n_robots, bool)
         for g in world.groups:
@@ -175,7 +190,9 @@ class HarvestStore(Scenario):
                 if o >= 0 and nest:
                     self.collected += 1
                     world.log_event(int(r), "store", world.objects.names[o])
-                    world.return_object(int(o))
+                    # stored: out of the arena until there is room for it at its source
+                    world.move_object(int(o), (-1.0 - 0.2 * int(o), -1.0))
+                    self.returning.append(int(o))
             return
         holding = world.virtual_holding
         for r, nest in zip(robots, in_nest, strict=True):
