@@ -58,34 +58,11 @@
       <!-- treels: per side a track (capsule along x) -->
       <geom name="track_left" class="track" fromto="-0.01 0.07 0.029 0.01 0.07 0.029"/>
       <geom name="track_right" class="track" fromto="-0.01 -0.07 0.029 0.01 -0.07 0.029"/>
-      <geom name="track_left_visual" class="visual" type="box" size="0.06 0.012 0.029" pos="0 0.07 0.029"
-        rgba="0.1 0.1 0.1 1"/>
-      <geom name="track_right_visual" class="visual" type="box" size="0.06 0.012 0.029" pos="0 -0.07 0.029"
-        rgba="0.1 0.1 0.1 1"/>
       <geom name="caster_front" class="caster" pos="0.06 0 0.008"/>
       <geom name="caster_back" class="caster" pos="-0.06 0 0.008"/>
       <!-- turret ring with the LEDs, camera tube and beacon -->
-      <geom name="turret" class="visual" type="cylinder" size="0.08 0.008" pos="0 0 0.155" rgba="0.9 0.9 0.9 0.3"/>
-      <geom name="led_00" class="led" pos="0.0802 0.0215 0.155"/>
-      <geom name="led_01" class="led" pos="0.0587 0.0587 0.155"/>
-      <geom name="led_02" class="led" pos="0.0215 0.0802 0.155"/>
-      <geom name="led_03" class="led" pos="-0.0215 0.0802 0.155"/>
-      <geom name="led_04" class="led" pos="-0.0587 0.0587 0.155"/>
-      <geom name="led_05" class="led" pos="-0.0802 0.0215 0.155"/>
-      <geom name="led_06" class="led" pos="-0.0802 -0.0215 0.155"/>
-      <geom name="led_07" class="led" pos="-0.0587 -0.0587 0.155"/>
-      <geom name="led_08" class="led" pos="-0.0215 -0.0802 0.155"/>
-      <geom name="led_09" class="led" pos="0.0215 -0.0802 0.155"/>
-      <geom name="led_10" class="led" pos="0.0587 -0.0587 0.155"/>
-      <geom name="led_11" class="led" pos="0.0802 -0.0215 0.155"/>
-      <geom name="camera_tube" class="visual" type="cylinder" size="0.03 0.06" pos="0 0 0.223" rgba="0.8 0.9 1 0.3"/>
-      <geom name="beacon" class="led" type="cylinder" size="0.02 0.006" pos="0 0 0.283"/>
       <site name="omni_camera" pos="0 0 0.28" size="0.01" group="4"/>
       <!-- gripper on the front of the turret: two jaws, held objects weld to the body at "gripper" -->
-      <geom name="gripper_jaw_upper" class="visual" type="box" size="0.012 0.015 0.003" pos="0.095 0 0.052"
-        rgba="0.3 0.3 0.3 1"/>
-      <geom name="gripper_jaw_lower" class="visual" type="box" size="0.012 0.015 0.003" pos="0.095 0 0.028"
-        rgba="0.3 0.3 0.3 1"/>
       <site name="gripper" pos="0.095 0 0.04" size="0.006" group="4" rgba="0 1 0 0.6"/>
       <!-- IR proximity and light sensors share the ring of 24 at 0.06 m, the first at 7.5 deg -->
       <site name="ir_00" class="ir" pos="0.0843 0.0111 0.06" zaxis="0.9914 0.1305 0"/>
@@ -125,6 +102,34 @@
       <site name="ground_base_5" class="ground" pos="-0.0287 -0.0693 0.005"/>
       <site name="ground_base_6" class="ground" pos="0.0287 -0.0693 0.005"/>
       <site name="ground_base_7" class="ground" pos="0.0693 -0.0287 0.005"/>
+      <!-- The shell: every visual geom but the chassis, in a massless child body without a joint.
+           It renders and moves with the robot, but MuJoCo's broadphase skips a body with no
+           colliding geom: this halves the cost of a physics step (see README.md). -->
+      <body name="shell">
+        <geom name="track_left_visual" class="visual" type="box" size="0.06 0.012 0.029" pos="0 0.07 0.029"
+          rgba="0.1 0.1 0.1 1"/>
+        <geom name="track_right_visual" class="visual" type="box" size="0.06 0.012 0.029" pos="0 -0.07 0.029"
+          rgba="0.1 0.1 0.1 1"/>
+        <geom name="turret" class="visual" type="cylinder" size="0.08 0.008" pos="0 0 0.155" rgba="0.9 0.9 0.9 0.3"/>
+        <geom name="led_00" class="led" pos="0.0802 0.0215 0.155"/>
+        <geom name="led_01" class="led" pos="0.0587 0.0587 0.155"/>
+        <geom name="led_02" class="led" pos="0.0215 0.0802 0.155"/>
+        <geom name="led_03" class="led" pos="-0.0215 0.0802 0.155"/>
+        <geom name="led_04" class="led" pos="-0.0587 0.0587 0.155"/>
+        <geom name="led_05" class="led" pos="-0.0802 0.0215 0.155"/>
+        <geom name="led_06" class="led" pos="-0.0802 -0.0215 0.155"/>
+        <geom name="led_07" class="led" pos="-0.0587 -0.0587 0.155"/>
+        <geom name="led_08" class="led" pos="-0.0215 -0.0802 0.155"/>
+        <geom name="led_09" class="led" pos="0.0215 -0.0802 0.155"/>
+        <geom name="led_10" class="led" pos="0.0587 -0.0587 0.155"/>
+        <geom name="led_11" class="led" pos="0.0802 -0.0215 0.155"/>
+        <geom name="camera_tube" class="visual" type="cylinder" size="0.03 0.06" pos="0 0 0.223" rgba="0.8 0.9 1 0.3"/>
+        <geom name="beacon" class="led" type="cylinder" size="0.02 0.006" pos="0 0 0.283"/>
+        <geom name="gripper_jaw_upper" class="visual" type="box" size="0.012 0.015 0.003" pos="0.095 0 0.052"
+          rgba="0.3 0.3 0.3 1"/>
+        <geom name="gripper_jaw_lower" class="visual" type="box" size="0.012 0.015 0.003" pos="0.095 0 0.028"
+          rgba="0.3 0.3 0.3 1"/>
+      </body>
     </body>
   </worldbody>
 

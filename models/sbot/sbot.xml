@@ -58,32 +58,10 @@
       <geom name="track_right" class="track" type="capsule" size="0.02 0.01" fromto="-0.01 -0.035 0.02 0.01 -0.035 0.02"/>
       <geom name="wheel_left" class="track" type="ellipsoid" size="0.02 0.02 0.0201" pos="0 0.047 0.02" zaxis="-1 0 0"/>
       <geom name="wheel_right" class="track" type="ellipsoid" size="0.02 0.02 0.0201" pos="0 -0.047 0.02" zaxis="-1 0 0"/>
-      <geom name="track_left_visual" class="visual" type="box" size="0.045 0.008 0.02" pos="0 0.035 0.02"
-        rgba="0.1 0.1 0.1 1"/>
-      <geom name="track_right_visual" class="visual" type="box" size="0.045 0.008 0.02" pos="0 -0.035 0.02"
-        rgba="0.1 0.1 0.1 1"/>
-      <geom name="wheel_left_visual" class="visual" type="cylinder" size="0.02 0.004" pos="0 0.047 0.02"
-        zaxis="0 1 0" rgba="0.2 0.2 0.2 1"/>
-      <geom name="wheel_right_visual" class="visual" type="cylinder" size="0.02 0.004" pos="0 -0.047 0.02"
-        zaxis="0 1 0" rgba="0.2 0.2 0.2 1"/>
       <geom name="caster_front" class="caster" pos="0.045 0 0.006"/>
       <geom name="caster_back" class="caster" pos="-0.045 0 0.006"/>
       <!-- turret: transparent LED ring, camera tube -->
-      <geom name="turret" class="visual" type="cylinder" size="0.06 0.008" pos="0 0 0.108" rgba="0.9 0.9 0.9 0.3"/>
-      <geom name="led_00" class="led" pos="0.0545 0.0226 0.108"/>
-      <geom name="led_01" class="led" pos="0.0226 0.0545 0.108"/>
-      <geom name="led_02" class="led" pos="-0.0226 0.0545 0.108"/>
-      <geom name="led_03" class="led" pos="-0.0545 0.0226 0.108"/>
-      <geom name="led_04" class="led" pos="-0.0545 -0.0226 0.108"/>
-      <geom name="led_05" class="led" pos="-0.0226 -0.0545 0.108"/>
-      <geom name="led_06" class="led" pos="0.0226 -0.0545 0.108"/>
-      <geom name="led_07" class="led" pos="0.0545 -0.0226 0.108"/>
-      <geom name="camera_tube" class="visual" type="cylinder" size="0.02 0.037" pos="0 0 0.153" rgba="0.8 0.9 1 0.3"/>
       <site name="omni_camera" pos="0 0 0.19" size="0.008" group="4"/>
-      <geom name="gripper_jaw_upper" class="visual" type="box" size="0.01 0.012 0.003" pos="0.068 0 0.048"
-        rgba="0.8 0.1 0.1 1"/>
-      <geom name="gripper_jaw_lower" class="visual" type="box" size="0.01 0.012 0.003" pos="0.068 0 0.030"
-        rgba="0.8 0.1 0.1 1"/>
       <site name="gripper" pos="0.068 0 0.04" size="0.005" group="4" rgba="0 1 0 0.6"/>
       <!-- IR sensors: 8 around the body (proximity and light direction), the first facing forward -->
       <site name="ir_00" class="ir" pos="0.0580 0.0000 0.04" zaxis="1.0000 0.0000 0"/>
@@ -99,6 +77,33 @@
       <site name="ground_1" class="ground" pos="-0.0212 0.0212 0.005"/>
       <site name="ground_2" class="ground" pos="-0.0212 -0.0212 0.005"/>
       <site name="ground_3" class="ground" pos="0.0212 -0.0212 0.005"/>
+      <!-- The shell: every visual geom but the chassis, in a massless child body without a joint.
+           It renders and moves with the robot, but MuJoCo's broadphase skips a body with no
+           colliding geom: this halves the cost of a physics step (see README.md). -->
+      <body name="shell">
+        <geom name="track_left_visual" class="visual" type="box" size="0.045 0.008 0.018" pos="0 0.035 0.02"
+          rgba="0.1 0.1 0.1 1"/>
+        <geom name="track_right_visual" class="visual" type="box" size="0.045 0.008 0.018" pos="0 -0.035 0.02"
+          rgba="0.1 0.1 0.1 1"/>
+        <geom name="wheel_left_visual" class="visual" type="cylinder" size="0.02 0.004" pos="0 0.047 0.02"
+          zaxis="0 1 0" rgba="0.2 0.2 0.2 1"/>
+        <geom name="wheel_right_visual" class="visual" type="cylinder" size="0.02 0.004" pos="0 -0.047 0.02"
+          zaxis="0 1 0" rgba="0.2 0.2 0.2 1"/>
+        <geom name="turret" class="visual" type="cylinder" size="0.06 0.008" pos="0 0 0.108" rgba="0.9 0.9 0.9 0.3"/>
+        <geom name="led_00" class="led" pos="0.0545 0.0226 0.108"/>
+        <geom name="led_01" class="led" pos="0.0226 0.0545 0.108"/>
+        <geom name="led_02" class="led" pos="-0.0226 0.0545 0.108"/>
+        <geom name="led_03" class="led" pos="-0.0545 0.0226 0.108"/>
+        <geom name="led_04" class="led" pos="-0.0545 -0.0226 0.108"/>
+        <geom name="led_05" class="led" pos="-0.0226 -0.0545 0.108"/>
+        <geom name="led_06" class="led" pos="0.0226 -0.0545 0.108"/>
+        <geom name="led_07" class="led" pos="0.0545 -0.0226 0.108"/>
+        <geom name="camera_tube" class="visual" type="cylinder" size="0.02 0.037" pos="0 0 0.153" rgba="0.8 0.9 1 0.3"/>
+        <geom name="gripper_jaw_upper" class="visual" type="box" size="0.01 0.012 0.003" pos="0.068 0 0.048"
+          rgba="0.8 0.1 0.1 1"/>
+        <geom name="gripper_jaw_lower" class="visual" type="box" size="0.01 0.012 0.003" pos="0.068 0 0.030"
+          rgba="0.8 0.1 0.1 1"/>
+      </body>
     </body>
   </worldbody>
 
