@@ -37,6 +37,7 @@ STATES = (
     "switching",
 )
 
+LED_ORDER = ("harvester", "harvester_carrying", "storer", "storer_carrying", "switching")
 LED = {
     "harvester": (0.0, 1.0, 0.0),
     "harvester_carrying": (1.0, 1.0, 0.0),
@@ -44,6 +45,7 @@ LED = {
     "storer_carrying": (0.0, 1.0, 1.0),
     "switching": (1.0, 0.0, 0.0),
 }
+LED_TABLE = np.array([LED[k] for k in LED_ORDER])
 
 # Ground levels (Brutschy 2012, Sect. 5.1: interface black, source and nest grey, harvest white,
 # store light grey); thresholds midway between the levels, wide enough for 10 % noise.
@@ -308,10 +310,7 @@ class InterfaceDelay(Controller):
             self.last_delay[rows] = self.wait[rows]
 
     def _leds(self, holding: np.ndarray) -> np.ndarray:
-        names = np.where(
-            self.role == HARVEST,
-            np.where(holding, "harvester_carrying", "harvester"),
-            np.where(holding, "storer_carrying", "storer"),
-        )
-        names = np.where(self.state == SWITCHING, "switching", names)
-        return np.array([LED[k] for k in names])
+        """(n, 3) ring colours: role and load, red while switching (LED_TABLE rows)."""
+        row = 2 * self.role.astype(int) + holding.astype(int)  # harvester, +carrying, storer, +carrying
+        row = np.where(self.state == SWITCHING, 4, row)
+        return LED_TABLE[row]

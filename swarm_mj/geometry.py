@@ -124,10 +124,9 @@ def cast_rings(
     best = ray_segments(flat_o, flat_d, shapes.seg_a, shapes.seg_b).reshape(n, k)
     best[shapes.in_walls(origins)] = 0.0
     if len(shapes.centres):
-        tree = shapes.tree() if tree is None else tree
         centre = origins.mean(axis=1)
         reach = max_range + np.linalg.norm(origins[:, 0] - centre, axis=1).max() + shapes.radii.max()
-        rows, cols = _pairs(cKDTree(centre), tree, reach)
+        rows, cols = pairs_within(centre, shapes.centres, reach, tree)
         keep = shapes.owner[cols] != owner[rows]
         rows, cols = rows[keep], cols[keep]
         if len(rows):
@@ -138,11 +137,23 @@ def cast_rings(
     return np.where(best <= max_range, best, np.inf)
 
 
-def _pairs(a: cKDTree, b: cKDTree, radius: float) -> tuple[np.ndarray, np.ndarray]:
-    """Index pairs (i in a, j in b) closer than ``radius``."""
-    if a.n == 0 or b.n == 0:
+#: Below this many point pairs a dense distance matrix beats building k-d trees.
+DENSE_PAIRS = 40_000
+
+
+def pairs_within(
+    a: np.ndarray, b: np.ndarray, radius: float, tree_b: cKDTree | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Index pairs (i, j) of points a[i], b[j] (each (k, 2)) closer than ``radius``: a dense
+    distance matrix for small sets, k-d trees for large ones (the same pairs either way)."""
+    if len(a) == 0 or len(b) == 0:
         return np.zeros(0, int), np.zeros(0, int)
-    sparse = a.sparse_distance_matrix(b, radius, output_type="ndarray")
+    if len(a) * len(b) <= DENSE_PAIRS:
+        d2 = ((a[:, None, :] - b[None, :, :]) ** 2).sum(axis=2)
+        rows, cols = np.nonzero(d2 <= radius * radius)
+        return rows, cols
+    tree_b = cKDTree(b) if tree_b is None else tree_b
+    sparse = cKDTree(a).sparse_distance_matrix(tree_b, radius, output_type="ndarray")
     return sparse["i"].astype(int), sparse["j"].astype(int)
 
 
@@ -173,7 +184,7 @@ def blocked(
     if circles and len(shapes.centres):
         length = np.linalg.norm(d2, axis=1)
         mid = 0.5 * (p[:, :2] + q[:, :2])
-        rows, cols = _pairs(cKDTree(mid), shapes.tree(), 0.5 * length.max() + shapes.radii.max())
+        rows, cols = pairs_within(mid, shapes.centres, 0.5 * length.max() + shapes.radii.max())
         keep = (shapes.owner[cols] != skip_a[rows]) & (shapes.owner[cols] != skip_b[rows])
         rows, cols = rows[keep], cols[keep]
         if len(rows):

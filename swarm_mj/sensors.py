@@ -26,7 +26,7 @@ import mujoco
 import numpy as np
 from scipy.spatial import cKDTree
 
-from swarm_mj.geometry import Shapes, blocked, cast_rings
+from swarm_mj.geometry import Shapes, blocked, cast_rings, pairs_within
 
 
 @dataclass
@@ -142,10 +142,7 @@ class GroupSenses:
         valid = np.zeros((n, k), bool)
         if len(targets) == 0:
             return Blobs(dist, bearing, colour, valid)
-        pairs = cKDTree(poses[:, :2]).sparse_distance_matrix(
-            cKDTree(targets[:, :2]), self.camera_range, output_type="ndarray"
-        )
-        rows, cols = pairs["i"].astype(int), pairs["j"].astype(int)
+        rows, cols = pairs_within(poses[:, :2], targets[:, :2], self.camera_range)
         keep = target_owner[cols] != self.robots[rows]
         rows, cols = rows[keep], cols[keep]
         if len(rows):

@@ -20,7 +20,7 @@ from swarm_mj import actuation, odometry, seeding
 from swarm_mj.arena import ArenaLayout, build_arena
 from swarm_mj.config import Config, SwarmConfig
 from swarm_mj.control import GRIP_NONE, GRIP_OK, Command, Controller, Observation
-from swarm_mj.geometry import Shapes
+from swarm_mj.geometry import DENSE_PAIRS, Shapes
 from swarm_mj.gripper import Grippers
 from swarm_mj.robots import RobotType, object_spec, robot_spec, robot_type, yaw_quat
 from swarm_mj.scenarios import Scenario, scenario_class
@@ -414,7 +414,8 @@ class World:
                 bounds=self.layout.size,
                 boxes=self._wall_boxes,
             )
-            self._snapshot = (key, poses, shapes, shapes.tree())
+            big = len(shapes.centres) ** 2 > DENSE_PAIRS  # a k-d tree pays off only for large swarms
+            self._snapshot = (key, poses, shapes, shapes.tree() if big else None)
         return self._snapshot[1], self._snapshot[2]
 
     def camera_targets(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
