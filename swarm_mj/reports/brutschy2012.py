@@ -284,6 +284,29 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
             f"{row.switches_total:.0f} switches. Paper: {PAPER['real']}.",
             "",
         ]
+    if "fidelity_check" in found:
+        table, _, _ = found["fidelity_check"]
+        med = table.groupby("swarm.0.fidelity")[["objects_collected", "allocation_ratio_final", "mae"]].median()
+        runs = table.groupby("swarm.0.fidelity").size()
+        lines += [
+            "## Full against fast fidelity (the method, asymmetric arena)",
+            "",
+            "| fidelity | P (median) | final R (median) | MAE (median) | runs |",
+            "|---|---|---|---|---|",
+        ]
+        lines += [
+            f"| {f} | {r.objects_collected:.1f} | {r.allocation_ratio_final:.2f} | {r.mae:.3f} | {runs[f]} |"
+            for f, r in med.iterrows()
+        ]
+        if {"full", "fast"} <= set(med.index):
+            dp = abs(med.loc["full", "objects_collected"] / med.loc["fast", "objects_collected"] - 1)
+            dr = abs(med.loc["full", "allocation_ratio_final"] - med.loc["fast", "allocation_ratio_final"])
+            lines += [
+                "",
+                f"Median P differs by {dp:.1%} (criterion 10 %: {'met' if dp <= 0.1 else 'NOT met'}), "
+                f"median final R by {dr:.3f} (criterion 0.05: {'met' if dr <= 0.05 else 'NOT met'}).",
+                "",
+            ]
     path = study / "REPORT.md"
     path.write_text("\n".join(lines) + "\n")
     return path
