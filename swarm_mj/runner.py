@@ -223,7 +223,7 @@ def run(config: Config, opts: RunOptions) -> dict:
                 recorder.video(tmp / "video.mp4", video.times)
             recorder.close()
         summary = summarize(config, world, time.perf_counter() - t0)  # the whole run, recording included
-        (tmp / "summary.json").write_text(json.dumps(summary, indent=2, default=_json_default) + "\n")
+        (tmp / "summary.json").write_text(json.dumps(summary, indent=2, default=json_default) + "\n")
         if out.exists():
             shutil.rmtree(out) if out.is_dir() else out.unlink()
         os.replace(tmp, out)
@@ -238,7 +238,8 @@ def run(config: Config, opts: RunOptions) -> dict:
         raise
 
 
-def _json_default(value):
+def json_default(value):
+    """``json.dumps(default=...)`` for numpy scalars and arrays."""
     if isinstance(value, np.generic):
         return value.item()
     if isinstance(value, np.ndarray):

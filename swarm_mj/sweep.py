@@ -35,6 +35,7 @@ import numpy as np
 import pandas as pd
 
 from swarm_mj.config import Config, ConfigError, read_toml, set_dotted, validate
+from swarm_mj.runner import json_default
 
 SWEEP_KEYS = {"base", "repetitions", "metrics", "grid", "cases", "name"}
 QUANTILES = (0.01, 0.25, 0.5, 0.75, 0.99)
@@ -211,7 +212,7 @@ def execute(base: dict, overrides: dict[str, Any], seed: int) -> dict:
         return {
             "status": "ok",
             "error": "",
-            "metrics": _plain(metrics),
+            "metrics": metrics,
             "series": sampler.metrics_frame(),
             "wall_seconds": time.perf_counter() - t0,
             "sim_seconds": world.time,
@@ -225,15 +226,6 @@ def execute(base: dict, overrides: dict[str, Any], seed: int) -> dict:
             "wall_seconds": time.perf_counter() - t0,
             "sim_seconds": 0.0,
         }
-
-
-def _plain(metrics: dict) -> dict:
-    out = {}
-    for key, value in metrics.items():
-        if isinstance(value, np.generic):
-            value = value.item()
-        out[key] = value
-    return out
 
 
 class Store:
@@ -271,7 +263,7 @@ class Store:
             "overrides": spec.overrides,
             **{k: v for k, v in result.items() if k != "series"},
         }
-        _atomic_write(self.runs_dir / f"{spec.run_id}.json", json.dumps(row, default=_json_default) + "\n")
+        _atomic_write(self.runs_dir / f"{spec.run_id}.json", json.dumps(row, default=json_default) + "\n")
 
     def table(self, sweep: Sweep) -> pd.DataFrame:
         rows = []
@@ -381,14 +373,6 @@ def _atomic_parquet(df: pd.DataFrame, path: Path) -> None:
     tmp = path.with_name(f".{path.name}.tmp")
     df.to_parquet(tmp, index=False)
     os.replace(tmp, path)
-
-
-def _json_default(value):
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    raise TypeError(f"cannot write {type(value).__name__} to JSON")
 
 
 def load_results(out: Path) -> tuple[pd.DataFrame, dict[str, pd.DataFrame]]:
