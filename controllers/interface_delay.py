@@ -18,6 +18,7 @@ storer blue, storer carrying cyan, switching red.
 from __future__ import annotations
 
 import numpy as np
+from scipy.special import expit
 
 from controllers.behaviours import goal_with_avoidance, light_direction, steer, wrap
 from swarm_mj.control import GRIP_NOTHING_IN_REACH, Command, Controller, Observation
@@ -92,7 +93,7 @@ def switch_probability(d, d_own, d_other, m: float, k: float, gamma: float) -> n
     d, d_own, d_other = (np.asarray(x, float) for x in (d, d_own, d_other))
     r = d_own * np.maximum(d_own, d_other) / d_other  # Eqs. 4-5
     theta = (d / r - m) / k  # Eq. 3
-    return gamma / (1.0 + np.exp(-theta))  # Eq. 2
+    return gamma * expit(theta)  # Eq. 2: gamma / (1 + e^-theta), without overflow for small k
 
 
 def cumulative_switch_probability(
