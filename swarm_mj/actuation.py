@@ -37,7 +37,9 @@ class TrackDrive:
     """Writes a group's applied track speeds into the model once per control tick.
 
     Full fidelity: the speed is the surface velocity of each side's track (and wheel) geoms along
-    their axis. Fast fidelity: forward speed and yaw rate go to the planar body's servos.
+    their axis. Fast fidelity: the planar body's joint servos get the yaw rate w = (v_r - v_l)/b
+    and the velocity v = (v_l + v_r)/2 along the heading the robot will have half-way through
+    the control period, so that over the period it moves along the chord of the kinematic arc.
     """
 
     def __init__(
@@ -48,20 +50,26 @@ class TrackDrive:
         left_geoms: np.ndarray,
         right_geoms: np.ndarray,
         actuators: np.ndarray,
+        period: float,
     ):
         self.model = model
         self.fidelity = fidelity
         self.b = wheel_separation
         self.left_geoms = left_geoms  # (n, k) geom ids, full fidelity
         self.right_geoms = right_geoms
-        self.actuators = actuators  # (n, 3) forward, lateral, yaw actuator ids, fast fidelity
+        self.actuators = actuators  # (n, 3) x, y, yaw servo ids, fast fidelity
+        self.period = period
 
-    def apply(self, data: mujoco.MjData, left: np.ndarray, right: np.ndarray) -> None:
+    def apply(self, data: mujoco.MjData, left: np.ndarray, right: np.ndarray, yaw: np.ndarray) -> None:
+        """Applied track speeds (n,) m/s; ``yaw`` (n,) the robots' headings now (fast fidelity)."""
         if self.fidelity == "full":
             sv = self.model.geom_surfacevel
             sv[self.left_geoms, 2] = left[:, None]
             sv[self.right_geoms, 2] = right[:, None]
         else:
-            data.ctrl[self.actuators[:, 0]] = 0.5 * (left + right)
-            data.ctrl[self.actuators[:, 1]] = 0.0
-            data.ctrl[self.actuators[:, 2]] = (right - left) / self.b
+            v = 0.5 * (left + right)
+            w = (right - left) / self.b
+            heading = yaw + 0.5 * w * self.period
+            data.ctrl[self.actuators[:, 0]] = v * np.cos(heading)
+            data.ctrl[self.actuators[:, 1]] = v * np.sin(heading)
+            data.ctrl[self.actuators[:, 2]] = w

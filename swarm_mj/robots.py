@@ -8,9 +8,10 @@ Fidelity levels:
     full: a free body on tracks with moving-surface contacts (``geom surfacevel``); a track's
         surface speed is the side's commanded speed.
     fast: the same MJCF made planar (slide x, slide y, hinge yaw), its track and caster contacts
-        switched off, driven by stiff velocity servos on the body's own axes: forward speed
-        (v_l + v_r)/2, yaw rate (v_r - v_l)/b, no side slip. Sites, collision hull and gripper
-        are the same geometry as at full fidelity.
+        switched off, driven by stiff velocity servos on the three joints: yaw rate
+        (v_r - v_l)/b, and a world-frame velocity of (v_l + v_r)/2 along the heading at the middle
+        of the control period (the exact chord of the arc; no side slip). Sites, collision hull
+        and gripper are the same geometry as at full fidelity.
 """
 
 from __future__ import annotations
@@ -197,12 +198,10 @@ def _make_planar(spec: mujoco.MjSpec, rtype: RobotType) -> None:
             geom.conaffinity = 0
     kv_lin = rtype.mass / FAST_SERVO_TAU
     kv_yaw = rtype.yaw_inertia / FAST_SERVO_TAU
-    for act_name, gear, kv in (
-        ("drive_forward", [1, 0, 0, 0, 0, 0], kv_lin),
-        ("drive_lateral", [0, 1, 0, 0, 0, 0], kv_lin),
-        ("drive_yaw", [0, 0, 0, 0, 0, 1], kv_yaw),
-    ):
-        act = spec.add_actuator(name=act_name, trntype=mujoco.mjtTrn.mjTRN_SITE, target="base", gear=gear)
+    # Joint transmissions: a site transmission in the body frame would cost a site Jacobian
+    # (O(nv)) per actuator and step, which made 500 planar robots 6x slower (measured).
+    for joint, kv in (("x", kv_lin), ("y", kv_lin), ("yaw", kv_yaw)):
+        act = spec.add_actuator(name=f"drive_{joint}", trntype=mujoco.mjtTrn.mjTRN_JOINT, target=joint)
         act.set_to_velocity(kv=kv)
 
 

@@ -248,10 +248,7 @@ class World:
             acts = np.zeros((len(names), 3), dtype=int)
             if sw.fidelity == "fast":
                 acts = np.array(
-                    [
-                        [m.actuator(f"{n}/{a}").id for a in ("drive_forward", "drive_lateral", "drive_yaw")]
-                        for n in names
-                    ],
+                    [[m.actuator(f"{n}/{a}").id for a in ("drive_x", "drive_y", "drive_yaw")] for n in names],
                     dtype=int,
                 )
             leds = np.array([[m.geom(f"{n}/led_{k:02d}").id for k in range(rtype.n_leds)] for n in names], dtype=int)
@@ -271,7 +268,9 @@ class World:
                     dof_adr=np.array([m.jnt_dofadr[m.body_jntadr[b]] for b in body], dtype=int),
                     led_geoms=leds,
                     ring_geoms=np.array([m.geom(f"{n}/turret").id for n in names], dtype=int),
-                    drive=actuation.TrackDrive(m, sw.fidelity, rtype.wheel_separation, left, right, acts),
+                    drive=actuation.TrackDrive(
+                        m, sw.fidelity, rtype.wheel_separation, left, right, acts, run.control_period
+                    ),
                     controller=controller,
                     senses=GroupSenses(
                         rtype,
@@ -332,7 +331,7 @@ class World:
             m.geom_rgba[g.led_geoms, :3] = 0.0
             m.geom_rgba[g.ring_geoms] = RING_OFF
             g.controller.reset(None)
-            g.drive.apply(d, np.zeros(g.n), np.zeros(g.n))
+            g.drive.apply(d, np.zeros(g.n), np.zeros(g.n), np.zeros(g.n))
             g.command = None
         for k in range(self.objects.n):
             a = self.objects.qpos_adr[k]
@@ -549,7 +548,8 @@ class World:
             group.odometry, left, right, group.rtype.wheel_separation, self.control_period
         )
         applied_l, applied_r = actuation.apply_drift(left, right, group.mu)
-        group.drive.apply(self.data, applied_l, applied_r)
+        yaw = self.data.qpos[group.qpos_adr + 2] if group.fidelity == "fast" else None
+        group.drive.apply(self.data, applied_l, applied_r, yaw)
         group.command = cmd
 
     def tick(self) -> None:
