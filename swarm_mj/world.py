@@ -417,6 +417,10 @@ class World:
             self._snapshot = (key, poses, shapes, shapes.tree() if big else None)
         return self._snapshot[1], self._snapshot[2]
 
+    def shapes_changed(self) -> None:
+        """Scenario logic moved bodies within a tick: the next ``shapes`` call recomputes."""
+        self._snapshot = None
+
     def camera_targets(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """What cameras can see: lit LED rings and object marks: positions (T, 3), colours, owners."""
         poses, _ = self.shapes()
@@ -503,6 +507,7 @@ class World:
             self.grippers.release(holders)
         self.data.qpos[a : a + 7] = [xy[0], xy[1], 0.0, 1.0, 0.0, 0.0, 0.0]
         self.data.qvel[v : v + 6] = 0.0
+        self.shapes_changed()
 
     def set_layout(self, layout: ArenaLayout) -> None:
         """Change the floor zones during a run (same size and zone names), in renders too."""

@@ -145,7 +145,6 @@ class HarvestStore(Scenario):
             if np.all(gap > world.objects.radius[o] + 0.01):
                 world.move_object(o, home)
                 self.returning.remove(o)
-                world._snapshot = None  # the obstacles changed within the tick
 
     def _moving(self, world: World) -> np.ndarray:
         out = np.zeros(world.n_robots, bool)
