@@ -23,10 +23,11 @@
         <geom group="3" contype="2" conaffinity="2" rgba="0.6 0.6 0.6 1"/>
       </default>
       <default class="track">
-        <!-- Moving-surface contact with the floor only (bit 1). The capsule's z axis points backward
-             (fromto runs back to front), so surfacevel[2] = v, written at each control tick, moves
-             the contact surface backward at v and drives the side forward at v. -->
-        <geom type="capsule" size="0.029 0.01" group="3" contype="0" conaffinity="1" condim="3"
+        <!-- Moving-surface contact with the floor only (bit 1). A near-spherical ellipsoid (one contact
+             point; a capsule touches at two, and its contact length makes skid-steer slip). Its z
+             axis points backward, so surfacevel[2] = v, written at each control tick, moves the
+             contact surface backward at v and drives the side forward at v. -->
+        <geom type="ellipsoid" size="0.029 0.029 0.0291" group="3" contype="0" conaffinity="1" condim="3"
           friction="1 0.005 0.0001" mass="0.1" rgba="0.15 0.15 0.15 1"/>
       </default>
       <default class="caster">
@@ -55,9 +56,9 @@
       <geom name="chassis" class="collision" type="cylinder" size="0.085 0.0685" pos="0 0 0.0785" mass="1.6"/>
       <geom name="chassis_visual" class="visual" type="cylinder" size="0.085 0.0685" pos="0 0 0.0785"
         rgba="0.45 0.45 0.5 1"/>
-      <!-- treels: per side a track (capsule along x) -->
-      <geom name="track_left" class="track" fromto="-0.01 0.07 0.029 0.01 0.07 0.029"/>
-      <geom name="track_right" class="track" fromto="-0.01 -0.07 0.029 0.01 -0.07 0.029"/>
+      <!-- treels: per side a track, touching the floor at one point below its axle -->
+      <geom name="track_left" class="track" pos="0 0.07 0.029" zaxis="-1 0 0"/>
+      <geom name="track_right" class="track" pos="0 -0.07 0.029" zaxis="-1 0 0"/>
       <geom name="caster_front" class="caster" pos="0.06 0 0.008"/>
       <geom name="caster_back" class="caster" pos="-0.06 0 0.008"/>
       <!-- turret ring with the LEDs, camera tube and beacon -->

@@ -51,11 +51,11 @@
         rgba="0.45 0.45 0.5 1"/>
       <!-- treels: per side a track and a wheel beside it, driven together. Each geom's z axis points
            backward (fromto runs back to front), so surfacevel[2] = v moves the contact surface
-           backward at v and drives the robot forward at v. The wheel is a (near-spherical) ellipsoid:
-           a sphere's frame is not kept by the compiler, and an ellipsoid touches the floor at one
-           point where a capsule touches at two. -->
-      <geom name="track_left" class="track" type="capsule" size="0.02 0.01" fromto="-0.01 0.035 0.02 0.01 0.035 0.02"/>
-      <geom name="track_right" class="track" type="capsule" size="0.02 0.01" fromto="-0.01 -0.035 0.02 0.01 -0.035 0.02"/>
+           backward at v and drives the robot forward at v. Track and wheel are near-spherical
+           ellipsoids: a sphere's frame is not kept by the compiler, and an ellipsoid touches the
+           floor at one point where a capsule touches at two (fewer contacts, less skid-steer slip). -->
+      <geom name="track_left" class="track" type="ellipsoid" size="0.02 0.02 0.0201" pos="0 0.035 0.02" zaxis="-1 0 0"/>
+      <geom name="track_right" class="track" type="ellipsoid" size="0.02 0.02 0.0201" pos="0 -0.035 0.02" zaxis="-1 0 0"/>
       <geom name="wheel_left" class="track" type="ellipsoid" size="0.02 0.02 0.0201" pos="0 0.047 0.02" zaxis="-1 0 0"/>
       <geom name="wheel_right" class="track" type="ellipsoid" size="0.02 0.02 0.0201" pos="0 -0.047 0.02" zaxis="-1 0 0"/>
       <geom name="caster_front" class="caster" pos="0.045 0 0.006"/>
