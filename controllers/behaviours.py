@@ -20,18 +20,16 @@ def light_direction(obs: Observation, robot: RobotType) -> tuple[np.ndarray, np.
     The vector sum of the light readings along the sensors' directions (as an s-bot or foot-bot
     derives the light's direction from its ring).
     """
-    angles = robot.proximity_angles
-    vx = obs.light @ np.cos(angles)
-    vy = obs.light @ np.sin(angles)
+    vx = obs.light @ robot.ir_dir[:, 0]  # the sensors' unit directions: cos, sin of their bearings
+    vy = obs.light @ robot.ir_dir[:, 1]
     return np.arctan2(vy, vx), np.hypot(vx, vy)
 
 
 def avoidance(obs: Observation, robot: RobotType) -> np.ndarray:
     """(n, 2) repulsion vector in the robot frame from the proximity readings (0 when clear):
     each sensor pushes away from what it sees, harder the closer it is."""
-    angles = robot.proximity_angles
     closeness = np.clip(1.0 - obs.proximity / robot.proximity_range, 0.0, 1.0)
-    return -np.stack([closeness @ np.cos(angles), closeness @ np.sin(angles)], axis=1)
+    return -(closeness @ robot.ir_dir)
 
 
 def steer(
@@ -40,7 +38,7 @@ def steer(
     """Track speeds that head for ``bearing`` (rad, robot frame): turn on the spot when it is
     more than ``turn_in_place`` off, else drive forward steering proportionally."""
     bearing = wrap(bearing)
-    speed = np.broadcast_to(np.asarray(speed, float), bearing.shape)
+    speed = np.asarray(speed, float)  # scalar or (n,): broadcasts against bearing
     gain = np.clip(bearing / (np.pi / 2), -1.0, 1.0)
     left = speed * (1.0 - gain)
     right = speed * (1.0 + gain)

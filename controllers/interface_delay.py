@@ -38,6 +38,10 @@ STATES = (
     "switching",
 )
 
+#: States that head for the light (the others head away from it), and states standing still.
+TOWARD_LIGHT = np.isin(np.arange(len(STATES)), (TO_INTERFACE_H, TO_NEST, WAIT_H))
+STANDING = np.isin(np.arange(len(STATES)), (HARVESTING, STORING, WAIT_H, SWITCHING))
+
 LED_ORDER = ("harvester", "harvester_carrying", "storer", "storer_carrying", "switching")
 LED = {
     "harvester": (0.0, 1.0, 0.0),
@@ -244,9 +248,9 @@ class InterfaceDelay(Controller):
         self.wait[done] = 0.0
 
         # actions ----------------------------------------------------------------------------
-        goal = np.where(np.isin(s, (TO_INTERFACE_H, TO_NEST, WAIT_H)), light, wrap(light + np.pi))
+        goal = np.where(TOWARD_LIGHT[s], light, wrap(light + np.pi))
         left, right = steer(goal_with_avoidance(goal, obs, rt), p["speed"])
-        still = np.isin(s, (HARVESTING, STORING, WAIT_H, SWITCHING))
+        still = STANDING[s]
         # harvesters settle one second into the interface, and go back in if pushed out of it
         wait_h = s == WAIT_H
         moving_in = wait_h & ((all_black & (self.wait < p["settle_time"])) | white)
@@ -277,8 +281,8 @@ class InterfaceDelay(Controller):
             reach = np.full(n, float(p["transfer_reach"]))
             # an object is worth going for only in a waiting harvester's gripper (next to a yellow blob)
             dist = np.where(b.valid, b.distance, 1e6)
-            xy = np.stack([dist * np.cos(b.bearing), dist * np.sin(b.bearing)], axis=-1)
-            near = np.linalg.norm(xy[:, :, None] - xy[:, None, :], axis=-1) < 0.2
+            x, y = dist * np.cos(b.bearing), dist * np.sin(b.bearing)
+            near = (x[:, :, None] - x[:, None, :]) ** 2 + (y[:, :, None] - y[:, None, :]) ** 2 < 0.2**2
             offered = objects & (near & yellow[:, None, :]).any(axis=2)
             seen_o, d_o, b_o = _nearest(b, offered, searching)
             d_best, bearing = np.where(seen_o, d_o, d_best), np.where(seen_o, b_o, bearing)

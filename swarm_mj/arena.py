@@ -8,11 +8,14 @@ arenas (``PRESETS``).
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
+
+from swarm_mj.geometry import floor_grey
 
 #: Collision bits shared by every model: 1 floor, 2 bodies (robots, walls, objects).
 FLOOR_BIT = 1
@@ -148,10 +151,16 @@ class ArenaLayout:
 
     def grey_at(self, xy: np.ndarray) -> np.ndarray:
         """Grey level of the floor at points (..., 2): the last zone containing a point wins."""
-        grey = np.full(xy.shape[:-1], self.floor_grey)
-        for z in self.zones:
-            grey = np.where(z.contains(xy), z.grey, grey)
-        return grey
+        flat = np.ascontiguousarray(xy, float).reshape(-1, 2)
+        return floor_grey(flat, self._zone_rects, self._zone_greys, float(self.floor_grey)).reshape(xy.shape[:-1])
+
+    @functools.cached_property
+    def _zone_rects(self) -> np.ndarray:
+        return np.array([z.rect for z in self.zones], float).reshape(-1, 4)
+
+    @functools.cached_property
+    def _zone_greys(self) -> np.ndarray:
+        return np.array([z.grey for z in self.zones], float)
 
 
 def build_arena(layout: ArenaLayout) -> mujoco.MjSpec:

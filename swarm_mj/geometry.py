@@ -1,18 +1,40 @@
-"""Planar ray casting against the arena's shapes, batched in numpy.
+"""Planar ray casting against the arena's shapes, compiled with numba.
 
 Every obstacle of a swarm arena is a vertical prism standing on the floor: robots and objects
 are upright cylinders (circles with a height), walls are boxes (segments with a height). A
 horizontal ray at a sensor's height therefore meets exactly what its 2D projection meets, and a
 sight line between two heights is blocked where its height at the crossing is below the
 obstacle's top. This is what the proximity, light and camera senses cast against.
+
+The circles are binned into a uniform grid once per tick (``ShapeGrid``), so a ring of rays
+or a sight line tests only the circles near it: the cost grows with the robots, not with their
+square. The kernels loop in compiled code (numba, cached on disk after the first call); Python
+runs once per group and sense, never per robot or ray.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
+import numba
 import numpy as np
-from scipy.spatial import cKDTree
+
+#: Smallest grid cell, m: about a robot's diameter plus its proximity range.
+MIN_CELL = 0.25
+
+
+@dataclass
+class ShapeGrid:
+    """Circles binned into square cells: the circles of cell c are ``items[start[c]:start[c+1]]``."""
+
+    lo: np.ndarray  # (2,) lower corner, m
+    cell: float  # cell side, m
+    nx: int
+    ny: int
+    start: np.ndarray  # (nx * ny + 1,)
+    items: np.ndarray  # (K,) circle indices, cell by cell
 
 
 @dataclass
@@ -40,165 +62,337 @@ class Shapes:
     bounds: tuple[float, float] = (np.inf, np.inf)
     boxes: np.ndarray = field(default_factory=lambda: np.zeros((0, 4, 2)))
 
-    def in_walls(self, points: np.ndarray) -> np.ndarray:
-        """Whether points (..., 2) lie inside a wall (outside the arena or in an interior wall)."""
-        w, h = self.bounds
-        out = (points[..., 0] < 0) | (points[..., 0] > w) | (points[..., 1] < 0) | (points[..., 1] > h)
-        for box in self.boxes:
-            edge = np.roll(box, -1, axis=0) - box
-            rel = points[..., None, :] - box
-            side = edge[:, 0] * rel[..., 1] - edge[:, 1] * rel[..., 0]
-            out |= np.all(side >= 0, axis=-1) | np.all(side <= 0, axis=-1)
-        return out
+    @cached_property
+    def _bounds(self) -> tuple[float, float]:
+        return float(self.bounds[0]), float(self.bounds[1])
 
-    def tree(self) -> cKDTree:
-        return cKDTree(self.centres) if len(self.centres) else cKDTree(np.zeros((0, 2)))
+    @cached_property
+    def _boxes(self) -> np.ndarray:
+        return np.ascontiguousarray(self.boxes, float).reshape(-1, 4, 2)
+
+    @cached_property
+    def grid(self) -> ShapeGrid:
+        """The circles binned into cells at least twice the largest radius wide."""
+        rmax = float(self.radii.max()) if len(self.radii) else 0.0
+        cell = max(MIN_CELL, 2.0 * rmax)
+        c = np.ascontiguousarray(self.centres, float).reshape(-1, 2)
+        lo = c.min(axis=0) - 1e-6 if len(c) else np.zeros(2)
+        span = c.max(axis=0) - lo if len(c) else np.zeros(2)
+        nx, ny = (int(v) for v in np.floor(span / cell) + 1)
+        start, items = _bin(c, lo, cell, nx, ny)
+        return ShapeGrid(lo, cell, nx, ny, start, items)
+
+    def circle_args(self) -> tuple:
+        """The circle arrays and their grid, in the order the kernels take them."""
+        g = self.grid
+        return (
+            np.ascontiguousarray(self.centres, float).reshape(-1, 2),
+            np.ascontiguousarray(self.radii, float),
+            np.ascontiguousarray(self.heights, float),
+            np.ascontiguousarray(self.owner, np.int64),
+            g.lo,
+            g.cell,
+            g.nx,
+            g.ny,
+            g.start,
+            g.items,
+        )
+
+    def wall_args(self) -> tuple:
+        """The wall arrays, in the order the kernels take them."""
+        return (
+            np.ascontiguousarray(self.seg_a, float).reshape(-1, 2),
+            np.ascontiguousarray(self.seg_b, float).reshape(-1, 2),
+            np.ascontiguousarray(self.seg_height, float),
+            *self._bounds,
+            self._boxes,
+        )
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+# --- kernels -----------------------------------------------------------------------------------
+
+_jit = numba.njit(cache=True, fastmath=False, nogil=True)
 
 
-def ray_segments(origin: np.ndarray, direction: np.ndarray, seg_a: np.ndarray, seg_b: np.ndarray) -> np.ndarray:
-    """Distance along each ray to the nearest segment (inf where none).
-
-    Args:
-        origin: (R, 2) ray origins.
-        direction: (R, 2) unit directions.
-        seg_a, seg_b: (S, 2) segment end points.
-
-    Returns:
-        (R,) distances, m.
-    """
-    if len(seg_a) == 0 or len(origin) == 0:
-        return np.full(len(origin), np.inf)
-    e = (seg_b - seg_a)[None, :, :]  # (1, S, 2)
-    ao = seg_a[None, :, :] - origin[:, None, :]  # (R, S, 2)
-    u = direction[:, None, :]
-    denom = _cross(u, e)  # (R, S)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = _cross(ao, e) / denom
-        s = _cross(ao, u) / denom
-    hit = (np.abs(denom) > 1e-12) & (t >= 0) & (s >= 0) & (s <= 1)
-    return np.where(hit, t, np.inf).min(axis=1)
+@_jit
+def _bin(centres, lo, cell, nx, ny):
+    k = len(centres)
+    cell_of = np.empty(k, np.int64)
+    count = np.zeros(nx * ny + 1, np.int64)
+    for i in range(k):
+        ix = min(max(int((centres[i, 0] - lo[0]) / cell), 0), nx - 1)
+        iy = min(max(int((centres[i, 1] - lo[1]) / cell), 0), ny - 1)
+        cell_of[i] = ix * ny + iy
+        count[cell_of[i] + 1] += 1
+    start = np.cumsum(count)
+    fill = start[:-1].copy()
+    items = np.empty(k, np.int64)
+    for i in range(k):
+        items[fill[cell_of[i]]] = i
+        fill[cell_of[i]] += 1
+    return start, items
 
 
-def ray_circles(origin: np.ndarray, direction: np.ndarray, centre: np.ndarray, radius: np.ndarray) -> np.ndarray:
-    """Distance along rays to circles, element-wise: ray k against circle k (inf: missed).
+@_jit
+def _in_walls(x, y, width, height, boxes):
+    if x < 0.0 or x > width or y < 0.0 or y > height:
+        return True
+    for b in range(len(boxes)):
+        pos = True
+        neg = True
+        for c in range(4):
+            ax, ay = boxes[b, c, 0], boxes[b, c, 1]
+            bx, by = boxes[b, (c + 1) % 4, 0], boxes[b, (c + 1) % 4, 1]
+            side = (bx - ax) * (y - ay) - (by - ay) * (x - ax)
+            pos = pos and side >= 0.0
+            neg = neg and side <= 0.0
+        if pos or neg:
+            return True
+    return False
 
-    A ray starting inside a circle hits it at distance 0.
-    """
-    oc = origin - centre
-    b = np.einsum("...i,...i->...", direction, oc)
-    c = np.einsum("...i,...i->...", oc, oc) - radius**2
+
+@_jit
+def _ray_walls(ox, oy, ux, uy, seg_a, seg_b):
+    """Distance along the ray (o, u) to the nearest wall segment, inf where none."""
+    best = np.inf
+    for s in range(len(seg_a)):
+        ex, ey = seg_b[s, 0] - seg_a[s, 0], seg_b[s, 1] - seg_a[s, 1]
+        ax, ay = seg_a[s, 0] - ox, seg_a[s, 1] - oy
+        denom = ux * ey - uy * ex
+        if abs(denom) <= 1e-12:
+            continue
+        t = (ax * ey - ay * ex) / denom
+        v = (ax * uy - ay * ux) / denom
+        if t >= 0.0 and 0.0 <= v <= 1.0 and t < best:
+            best = t
+    return best
+
+
+@_jit
+def _ray_circle(ox, oy, ux, uy, cx, cy, r):
+    """Distance along the ray to the circle (0 from inside it), inf where it misses."""
+    px, py = ox - cx, oy - cy
+    b = ux * px + uy * py
+    c = px * px + py * py - r * r
+    if c <= 0.0:
+        return 0.0
     disc = b * b - c
-    root = np.sqrt(np.maximum(disc, 0.0))
-    t = -b - root
-    t = np.where(c <= 0, 0.0, t)
-    return np.where((disc >= 0) & (t >= 0), t, np.inf)
+    if disc < 0.0:
+        return np.inf
+    t = -b - math.sqrt(disc)
+    return t if t >= 0.0 else np.inf
 
 
-def cast_rings(
-    origins: np.ndarray,
-    directions: np.ndarray,
-    owner: np.ndarray,
-    shapes: Shapes,
-    max_range: float,
-    tree: cKDTree | None = None,
-) -> np.ndarray:
-    """Distances along rings of rays, one ring per robot, to the nearest shape not its own.
+@_jit
+def _cells(x0, x1, lo, cell, n):
+    """Index range [i0, i1) of the cells covering [x0, x1] along one axis (empty if outside)."""
+    i0 = max(int(math.floor((x0 - lo) / cell)), 0)
+    i1 = min(int(math.floor((x1 - lo) / cell)) + 1, n)
+    return i0, i1
+
+
+@_jit
+def cast_rings(poses, ring_owner, sensor_pos, sensor_dir, max_range, circles, walls):
+    """Distances along rings of horizontal rays, one ring per robot, to the nearest shape not its own.
 
     Args:
-        origins: (N, k, 2) ray origins (the sensors), m.
-        directions: (N, k, 2) unit ray directions.
-        owner: (N,) robot index of each ring (its own circle is skipped).
-        shapes: the obstacles.
-        max_range: rays stop here; no hit reads inf.
+        poses: (N, 3) x, y, yaw of each ring's robot.
+        ring_owner: (N,) robot index of each ring (its own circle is skipped).
+        sensor_pos, sensor_dir: (k, 2) ray origins and unit directions in the robot frame.
+        max_range: rays stop here.
+        circles, walls: ``Shapes.circle_args()``, ``Shapes.wall_args()``.
 
     Returns:
-        (N, k) distances, inf where nothing is within ``max_range``; 0 for a sensor inside an
+        (N, k) distances, m; inf where nothing is within ``max_range``; 0 for a sensor inside an
         obstacle (pressed into a wall or another body).
     """
-    n, k = origins.shape[:2]
-    flat_o, flat_d = origins.reshape(-1, 2), directions.reshape(-1, 2)
-    best = ray_segments(flat_o, flat_d, shapes.seg_a, shapes.seg_b).reshape(n, k)
-    best[shapes.in_walls(origins)] = 0.0
-    if len(shapes.centres):
-        centre = origins.mean(axis=1)
-        reach = max_range + np.linalg.norm(origins[:, 0] - centre, axis=1).max() + shapes.radii.max()
-        rows, cols = pairs_within(centre, shapes.centres, reach, tree)
-        keep = shapes.owner[cols] != owner[rows]
-        rows, cols = rows[keep], cols[keep]
-        if len(rows):
-            t = ray_circles(
-                origins[rows], directions[rows], shapes.centres[cols][:, None, :], shapes.radii[cols][:, None]
-            )  # (P, k)
-            np.minimum.at(best, rows, t)
-    return np.where(best <= max_range, best, np.inf)
+    centres, radii, _, owner, lo, cell, nx, ny, start, items = circles
+    seg_a, seg_b, _, width, height, boxes = walls
+    n, k = len(poses), len(sensor_pos)
+    out = np.empty((n, k))
+    rmax = radii.max() if len(radii) else 0.0
+    ring = 0.0
+    for j in range(k):
+        ring = max(ring, math.hypot(sensor_pos[j, 0], sensor_pos[j, 1]))
+    reach = max_range + ring + rmax
+    for i in range(n):
+        x, y, c, s = poses[i, 0], poses[i, 1], math.cos(poses[i, 2]), math.sin(poses[i, 2])
+        ix0, ix1 = _cells(x - reach, x + reach, lo[0], cell, nx)
+        iy0, iy1 = _cells(y - reach, y + reach, lo[1], cell, ny)
+        for j in range(k):
+            ox = x + c * sensor_pos[j, 0] - s * sensor_pos[j, 1]
+            oy = y + s * sensor_pos[j, 0] + c * sensor_pos[j, 1]
+            ux = c * sensor_dir[j, 0] - s * sensor_dir[j, 1]
+            uy = s * sensor_dir[j, 0] + c * sensor_dir[j, 1]
+            if _in_walls(ox, oy, width, height, boxes):
+                out[i, j] = 0.0
+                continue
+            best = _ray_walls(ox, oy, ux, uy, seg_a, seg_b)
+            for ix in range(ix0, ix1):
+                for iy in range(iy0, iy1):
+                    cid = ix * ny + iy
+                    for q in range(start[cid], start[cid + 1]):
+                        m = items[q]
+                        if owner[m] == ring_owner[i]:
+                            continue
+                        t = _ray_circle(ox, oy, ux, uy, centres[m, 0], centres[m, 1], radii[m])
+                        if t < best:
+                            best = t
+            out[i, j] = best if best <= max_range else np.inf
+    return out
 
 
-#: Below this many point pairs a dense distance matrix beats building k-d trees.
-DENSE_PAIRS = 40_000
+@_jit
+def _walls_block(p, q, seg_a, seg_b, seg_height):
+    """Whether the sight line p -> q (3D) crosses a wall below its top."""
+    dx, dy = q[0] - p[0], q[1] - p[1]
+    for s in range(len(seg_a)):
+        ex, ey = seg_b[s, 0] - seg_a[s, 0], seg_b[s, 1] - seg_a[s, 1]
+        ax, ay = seg_a[s, 0] - p[0], seg_a[s, 1] - p[1]
+        denom = dx * ey - dy * ex
+        if abs(denom) <= 1e-12:
+            continue
+        t = (ax * ey - ay * ex) / denom
+        v = (ax * dy - ay * dx) / denom
+        if 0.0 < t < 1.0 and 0.0 <= v <= 1.0 and p[2] + t * (q[2] - p[2]) <= seg_height[s]:
+            return True
+    return False
 
 
-def pairs_within(
-    a: np.ndarray, b: np.ndarray, radius: float, tree_b: cKDTree | None = None
-) -> tuple[np.ndarray, np.ndarray]:
-    """Index pairs (i, j) of points a[i], b[j] (each (k, 2)) closer than ``radius``: a dense
-    distance matrix for small sets, k-d trees for large ones (the same pairs either way)."""
-    if len(a) == 0 or len(b) == 0:
-        return np.zeros(0, int), np.zeros(0, int)
-    if len(a) * len(b) <= DENSE_PAIRS:
-        d2 = ((a[:, None, :] - b[None, :, :]) ** 2).sum(axis=2)
-        rows, cols = np.nonzero(d2 <= radius * radius)
-        return rows, cols
-    tree_b = cKDTree(b) if tree_b is None else tree_b
-    sparse = cKDTree(a).sparse_distance_matrix(tree_b, radius, output_type="ndarray")
-    return sparse["i"].astype(int), sparse["j"].astype(int)
+@_jit
+def _circle_blocks(p, q, length, cx, cy, r, top):
+    """Whether the sight line p -> q crosses the circle's footprint below its top."""
+    ux, uy = (q[0] - p[0]) / length, (q[1] - p[1]) / length
+    px, py = p[0] - cx, p[1] - cy
+    b = ux * px + uy * py
+    c = px * px + py * py - r * r
+    disc = b * b - c
+    if disc <= 0.0:
+        return False
+    root = math.sqrt(disc)
+    t_in = min(max((-b - root) / length, 0.0), 1.0)
+    t_out = min(max((-b + root) / length, 0.0), 1.0)
+    if t_out <= t_in:
+        return False
+    dz = q[2] - p[2]
+    return p[2] + min(t_in * dz, t_out * dz) <= top
 
 
-def blocked(
-    p: np.ndarray, q: np.ndarray, shapes: Shapes, skip_a: np.ndarray, skip_b: np.ndarray, circles: bool = True
-) -> np.ndarray:
-    """Whether sight lines p -> q (3D points, (L, 3)) are blocked by walls or circles.
+@_jit
+def _circles_block(p, q, skip_a, skip_b, circles):
+    """Whether a circle not owned by ``skip_a`` or ``skip_b`` blocks the sight line p -> q: the
+    line is walked in steps of one cell, testing the 3 x 3 cells around each step (every circle
+    within a radius of the line lies there, as a cell is at least two radii wide)."""
+    centres, radii, heights, owner, lo, cell, nx, ny, start, items = circles
+    length = math.hypot(q[0] - p[0], q[1] - p[1])
+    if length < 1e-12 or len(radii) == 0:
+        return False
+    steps = int(math.ceil(length / cell))
+    for h in range(steps + 1):
+        f = h / steps if steps > 0 else 0.0
+        sx, sy = p[0] + f * (q[0] - p[0]), p[1] + f * (q[1] - p[1])
+        cx0 = int(math.floor((sx - lo[0]) / cell))
+        cy0 = int(math.floor((sy - lo[1]) / cell))
+        for ix in range(max(cx0 - 1, 0), min(cx0 + 2, nx)):
+            for iy in range(max(cy0 - 1, 0), min(cy0 + 2, ny)):
+                cid = ix * ny + iy
+                for k in range(start[cid], start[cid + 1]):
+                    m = items[k]
+                    if owner[m] == skip_a or owner[m] == skip_b:
+                        continue
+                    if _circle_blocks(p, q, length, centres[m, 0], centres[m, 1], radii[m], heights[m]):
+                        return True
+    return False
 
-    A line is blocked where it crosses a shape's footprint below the shape's top. Circles owned
-    by ``skip_a`` or ``skip_b`` (robot index per line, -1 for none) are ignored, so that a
-    robot does not hide itself or its target.
+
+@_jit
+def light_readings(poses, eye_height, owner, sensor_dir, lights, intensity, circles, walls):
+    """Per robot and sensor, the sum over lights in sight of I * max(0, cos incidence) / (1 + d^2).
+
+    Args:
+        poses: (N, 3) x, y, yaw; the eye is at (x, y, eye_height).
+        owner: (N,) robot index of each robot (its own circle does not hide the light).
+        sensor_dir: (k, 2) unit sensor directions in the robot frame.
+        lights: (L, 3) positions, m; intensity: (L,).
+        circles, walls: ``Shapes.circle_args()``, ``Shapes.wall_args()``.
+
+    Returns:
+        (N, k) readings before noise. Objects (owner -1) do not hide lights.
     """
-    out = np.zeros(len(p), bool)
-    if len(p) == 0:
-        return out
-    d2 = q[:, :2] - p[:, :2]
-    if len(shapes.seg_a):
-        e = (shapes.seg_b - shapes.seg_a)[None]
-        ap = shapes.seg_a[None] - p[:, None, :2]
-        denom = _cross(d2[:, None, :], e)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = _cross(ap, e) / denom
-            s = _cross(ap, d2[:, None, :]) / denom
-        z = p[:, None, 2] + t * (q[:, None, 2] - p[:, None, 2])
-        out |= ((np.abs(denom) > 1e-12) & (t > 0) & (t < 1) & (s >= 0) & (s <= 1) & (z <= shapes.seg_height[None])).any(
-            axis=1
-        )
-    if circles and len(shapes.centres):
-        length = np.linalg.norm(d2, axis=1)
-        mid = 0.5 * (p[:, :2] + q[:, :2])
-        rows, cols = pairs_within(mid, shapes.centres, 0.5 * length.max() + shapes.radii.max())
-        keep = (shapes.owner[cols] != skip_a[rows]) & (shapes.owner[cols] != skip_b[rows])
-        rows, cols = rows[keep], cols[keep]
-        if len(rows):
-            u = d2[rows] / np.maximum(length[rows], 1e-12)[:, None]
-            oc = p[rows, :2] - shapes.centres[cols]
-            b = np.einsum("pi,pi->p", u, oc)
-            c = np.einsum("pi,pi->p", oc, oc) - shapes.radii[cols] ** 2
-            disc = b * b - c
-            root = np.sqrt(np.maximum(disc, 0))
-            t_in = np.clip((-b - root) / np.maximum(length[rows], 1e-12), 0, 1)
-            t_out = np.clip((-b + root) / np.maximum(length[rows], 1e-12), 0, 1)
-            crosses = (disc > 0) & (t_out > t_in)
-            dz = q[rows, 2] - p[rows, 2]
-            z_low = p[rows, 2] + np.minimum(t_in * dz, t_out * dz)
-            hit = crosses & (z_low <= shapes.heights[cols])
-            np.logical_or.at(out, rows[hit], True)
+    n, k, nl = len(poses), len(sensor_dir), len(lights)
+    out = np.zeros((n, k))
+    eye = np.empty(3)
+    for i in range(n):
+        eye[0], eye[1], eye[2] = poses[i, 0], poses[i, 1], eye_height
+        c, s = math.cos(poses[i, 2]), math.sin(poses[i, 2])
+        for j in range(nl):
+            dx, dy, dz = lights[j, 0] - eye[0], lights[j, 1] - eye[1], lights[j, 2] - eye[2]
+            d = math.sqrt(dx * dx + dy * dy + dz * dz)
+            if _walls_block(eye, lights[j], walls[0], walls[1], walls[2]) or _circles_block(
+                eye, lights[j], owner[i], -1, circles
+            ):
+                continue
+            gain = intensity[j] / (1.0 + d * d)
+            ux, uy = dx / max(d, 1e-9), dy / max(d, 1e-9)
+            for m in range(k):
+                nx = c * sensor_dir[m, 0] - s * sensor_dir[m, 1]
+                ny = s * sensor_dir[m, 0] + c * sensor_dir[m, 1]
+                cos = nx * ux + ny * uy
+                if cos > 0.0:
+                    out[i, m] += cos * gain
+    return out
+
+
+@_jit
+def nearest_targets(poses, eye_height, owner, max_range, k, targets, target_owner, walls):
+    """Per robot, the k nearest targets within ``max_range`` (planar distance) that walls do not
+    hide from its eye at (x, y, eye_height), nearest first (ties: lower target index first),
+    skipping its own.
+
+    Returns:
+        (N, k) target indices (-1: none), planar distances (inf: none) and bearings (rad, CCW
+        from the robot's heading, in (-pi, pi]; 0: none).
+    """
+    seg_a, seg_b, seg_height = walls[0], walls[1], walls[2]
+    n = len(poses)
+    idx = np.full((n, k), -1, np.int64)
+    dist = np.full((n, k), np.inf)
+    bearing = np.zeros((n, k))
+    r2 = max_range * max_range
+    eye = np.empty(3)
+    for i in range(n):
+        eye[0], eye[1], eye[2] = poses[i, 0], poses[i, 1], eye_height
+        for t in range(len(targets)):
+            if target_owner[t] == owner[i]:
+                continue
+            dx, dy = targets[t, 0] - eye[0], targets[t, 1] - eye[1]
+            d2 = dx * dx + dy * dy
+            if d2 > r2:
+                continue
+            d = math.sqrt(d2)
+            if d >= dist[i, k - 1] or _walls_block(eye, targets[t], seg_a, seg_b, seg_height):
+                continue
+            slot = k - 1
+            while slot > 0 and dist[i, slot - 1] > d:
+                dist[i, slot] = dist[i, slot - 1]
+                idx[i, slot] = idx[i, slot - 1]
+                bearing[i, slot] = bearing[i, slot - 1]
+                slot -= 1
+            dist[i, slot] = d
+            idx[i, slot] = t
+            b = math.atan2(dy, dx) - poses[i, 2]
+            bearing[i, slot] = math.atan2(math.sin(b), math.cos(b))
+    return idx, dist, bearing
+
+
+@_jit
+def floor_grey(points, rects, greys, floor):
+    """Grey level of the floor at points (M, 2): the last zone (x0, y0, x1, y1) containing a
+    point wins, ``floor`` outside every zone."""
+    out = np.full(len(points), floor)
+    for i in range(len(points)):
+        x, y = points[i, 0], points[i, 1]
+        for z in range(len(rects)):
+            if rects[z, 0] <= x <= rects[z, 2] and rects[z, 1] <= y <= rects[z, 3]:
+                out[i] = greys[z]
     return out

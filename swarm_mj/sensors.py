@@ -15,7 +15,8 @@ Noise is drawn from the group's own stream of the run's generator: relative unif
 multiplies a reading by (1 + U(-a, a)) (readings of "nothing seen" stay exact), gaussian camera
 noise adds N(0, sd) metres to blob distances.
 
-Geometry is planar (see ``swarm_mj.geometry``): full-fidelity robots' small tilts are ignored.
+Geometry is planar (see ``swarm_mj.geometry``, whose compiled kernels do the casting): full-
+fidelity robots' small tilts are ignored.
 """
 
 from __future__ import annotations
@@ -24,9 +25,8 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from scipy.spatial import cKDTree
 
-from swarm_mj.geometry import Shapes, blocked, cast_rings, pairs_within
+from swarm_mj.geometry import Shapes, cast_rings, light_readings, nearest_targets
 
 
 @dataclass
@@ -87,12 +87,16 @@ class GroupSenses:
         self.camera_range = camera_range
         self.max_blobs = max_blobs
         self.rng = rng
+        # the IR ring (also the light sensors) in the robot frame, as the kernels take it
+        self._ir_xy = np.ascontiguousarray(rtype.ir_pos[:, :2])
+        self._ir_dir = np.ascontiguousarray(rtype.ir_dir)
+        self._ir_height = float(rtype.ir_pos[:, 2].mean())
 
-    def proximity(self, poses: np.ndarray, shapes: Shapes, tree: cKDTree | None = None) -> np.ndarray:
+    def proximity(self, poses: np.ndarray, shapes: Shapes) -> np.ndarray:
         rt = self.rtype
-        origins = poses[:, None, :2] + _rotate(rt.ir_pos[:, :2], poses)
-        dirs = _rotate(rt.ir_dir, poses)
-        dist = cast_rings(origins, dirs, self.robots, shapes, rt.proximity_range, tree)
+        dist = cast_rings(
+            poses, self.robots, self._ir_xy, self._ir_dir, rt.proximity_range, shapes.circle_args(), shapes.wall_args()
+        )
         seen = np.isfinite(dist)
         dist = np.where(seen, dist, rt.proximity_range)
         dist = relative_noise(self.rng, dist, self.noise["proximity"], seen)
@@ -100,30 +104,25 @@ class GroupSenses:
 
     def light(self, poses: np.ndarray, shapes: Shapes, lights: np.ndarray, intensity: np.ndarray) -> np.ndarray:
         rt = self.rtype
-        n, k = len(poses), rt.n_proximity
-        out = np.zeros((n, k))
         if len(lights) == 0:
-            return out
-        z = rt.ir_pos[:, 2].mean()
-        eye = np.column_stack([poses[:, :2], np.full(n, z)])  # (n, 3)
-        to = lights[None, :, :] - eye[:, None, :]  # (n, L, 3)
-        d = np.linalg.norm(to, axis=2)
-        unit = to / np.maximum(d, 1e-9)[..., None]
-        normals = _rotate(rt.ir_dir, poses)  # (n, k, 2)
-        cos = np.einsum("nki,nli->nkl", normals, unit[..., :2])  # (n, k, L)
-        p = np.repeat(eye, len(lights), axis=0)
-        q = np.tile(lights, (n, 1))
-        me = np.repeat(self.robots, len(lights))
-        visible = ~blocked(p, q, shapes, me, np.full(len(p), -1)).reshape(n, len(lights))
-        gain = intensity[None, :] * visible / (1.0 + d**2)  # (n, L)
-        out = np.einsum("nkl,nl->nk", np.maximum(cos, 0.0), gain)
+            return np.zeros((len(poses), rt.n_proximity))
+        out = light_readings(
+            poses,
+            self._ir_height,
+            self.robots,
+            self._ir_dir,
+            lights,
+            intensity,
+            shapes.circle_args(),
+            shapes.wall_args(),
+        )
         out = relative_noise(self.rng, out, self.noise["light"])
         return np.clip(out, 0.0, 1.0)
 
-    def ground(self, poses: np.ndarray, grey_at) -> np.ndarray:
+    def ground(self, poses: np.ndarray, layout) -> np.ndarray:
         rt = self.rtype
         pts = poses[:, None, :2] + _rotate(rt.ground_pos, poses)
-        grey = grey_at(pts)
+        grey = layout.grey_at(pts)
         return np.clip(relative_noise(self.rng, grey, self.noise["ground"]), 0.0, 1.0)
 
     def camera(
@@ -134,40 +133,20 @@ class GroupSenses:
         target_colour: np.ndarray,
         target_owner: np.ndarray,
     ) -> Blobs:
-        """Blobs from ``targets`` (T, 3 positions), skipping targets owned by the robot itself."""
+        """Blobs from ``targets`` (T, 3 positions), skipping targets owned by the robot itself;
+        walls hide targets, robots do not."""
         rt, k, n = self.rtype, self.max_blobs, len(poses)
-        dist = np.full((n, k), np.inf)
-        bearing = np.zeros((n, k))
-        colour = np.zeros((n, k, 3))
-        valid = np.zeros((n, k), bool)
-        if len(targets) == 0:
-            return Blobs(dist, bearing, colour, valid)
-        rows, cols = pairs_within(poses[:, :2], targets[:, :2], self.camera_range)
-        keep = target_owner[cols] != self.robots[rows]
-        rows, cols = rows[keep], cols[keep]
-        if len(rows):
-            eye = np.column_stack([poses[rows, :2], np.full(len(rows), rt.camera_height)])
-            hidden = blocked(eye, targets[cols], shapes, self.robots[rows], target_owner[cols], circles=False)
-            rows, cols = rows[~hidden], cols[~hidden]
-        if len(rows) == 0:
-            return Blobs(dist, bearing, colour, valid)
-        rel = targets[cols, :2] - poses[rows, :2]
-        d = np.linalg.norm(rel, axis=1)
-        b = np.angle(np.exp(1j * (np.arctan2(rel[:, 1], rel[:, 0]) - poses[rows, 2])))
-        # nearest first, then keep k per robot
-        order = np.lexsort((d, rows))
-        rows, cols, d, b = rows[order], cols[order], d[order], b[order]
-        first = np.searchsorted(rows, rows, side="left")
-        rank = np.arange(len(rows)) - first
-        ok = rank < k
-        rows, cols, d, b, rank = rows[ok], cols[ok], d[ok], b[ok], rank[ok]
+        if len(targets) == 0 or k == 0:
+            return Blobs(np.full((n, k), np.inf), np.zeros((n, k)), np.zeros((n, k, 3)), np.zeros((n, k), bool))
+        idx, dist, bearing = nearest_targets(
+            poses, rt.camera_height, self.robots, float(self.camera_range), k, targets, target_owner, shapes.wall_args()
+        )
+        valid = idx >= 0
+        d = dist[valid]  # row by row, nearest first: the order noise is drawn in
         if self.noise["camera_distance_sd"] > 0:
             d = d + self.rng.normal(0.0, self.noise["camera_distance_sd"], size=d.shape)
-        d = np.maximum(relative_noise(self.rng, d, self.noise["camera_distance"]), 0.0)
-        dist[rows, rank] = d
-        bearing[rows, rank] = b
-        colour[rows, rank] = target_colour[cols]
-        valid[rows, rank] = True
+        dist[valid] = np.maximum(relative_noise(self.rng, d, self.noise["camera_distance"]), 0.0)
+        colour = np.where(valid[..., None], target_colour[idx], 0.0)
         return Blobs(dist, bearing, colour, valid)
 
 

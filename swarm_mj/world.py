@@ -20,7 +20,7 @@ from swarm_mj import actuation, odometry, seeding
 from swarm_mj.arena import ArenaLayout, build_arena
 from swarm_mj.config import Config, SwarmConfig
 from swarm_mj.control import GRIP_NONE, GRIP_OK, Command, Controller, Observation
-from swarm_mj.geometry import DENSE_PAIRS, Shapes
+from swarm_mj.geometry import Shapes
 from swarm_mj.gripper import Grippers
 from swarm_mj.robots import RobotType, object_spec, robot_spec, robot_type, yaw_quat
 from swarm_mj.scenarios import Scenario, scenario_class
@@ -413,8 +413,7 @@ class World:
                 bounds=self.layout.size,
                 boxes=self._wall_boxes,
             )
-            big = len(shapes.centres) ** 2 > DENSE_PAIRS  # a k-d tree pays off only for large swarms
-            self._snapshot = (key, poses, shapes, shapes.tree() if big else None)
+            self._snapshot = (key, poses, shapes)
         return self._snapshot[1], self._snapshot[2]
 
     def shapes_changed(self) -> None:
@@ -457,9 +456,9 @@ class World:
             holding=self.holding(group.robots),
             grip_result=group.grip_result.copy(),
             odometry=group.odometry.copy(),
-            proximity=s.proximity(mine, shapes, self._snapshot[3]),
+            proximity=s.proximity(mine, shapes),
             light=s.light(mine, shapes, self._lights, self._light_intensity),
-            ground=s.ground(mine, self.layout.grey_at),
+            ground=s.ground(mine, self.layout),
             blobs=s.camera(mine, shapes, targets, colours, owners),
         )
         group.last_senses = {

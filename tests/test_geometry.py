@@ -1,0 +1,124 @@
+"""The compiled casting kernels against brute force (every ray against every circle, in numpy),
+on crowds large enough that the circle grid has many cells and long sight lines cross many."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from swarm_mj.geometry import Shapes, cast_rings, light_readings, nearest_targets
+
+SIZE = 12.0
+
+
+def crowd(seed: int, n: int = 400) -> Shapes:
+    rng = np.random.default_rng(seed)
+    w = SIZE
+    corners = np.array([[0, 0], [w, 0], [w, w], [0, w]], float)
+    return Shapes(
+        centres=rng.uniform(0.2, w - 0.2, (n, 2)),
+        radii=rng.uniform(0.03, 0.09, n),
+        heights=rng.uniform(0.05, 0.3, n),
+        owner=np.where(rng.random(n) < 0.8, np.arange(n), -1),
+        seg_a=corners,
+        seg_b=np.roll(corners, -1, axis=0),
+        seg_height=np.full(4, 0.2),
+        bounds=(w, w),
+    )
+
+
+def brute_rings(poses, owner, pos, dirs, max_range, shapes):
+    c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
+    o = np.stack(
+        [poses[:, None, 0] + c * pos[:, 0] - s * pos[:, 1], poses[:, None, 1] + s * pos[:, 0] + c * pos[:, 1]], -1
+    )
+    u = np.stack([c * dirs[:, 0] - s * dirs[:, 1], s * dirs[:, 0] + c * dirs[:, 1]], -1)
+    oc = o[:, :, None, :] - shapes.centres[None, None]  # (n, k, K, 2)
+    b = np.einsum("nki,nkji->nkj", u, oc)
+    cc = np.einsum("nkji,nkji->nkj", oc, oc) - shapes.radii**2
+    disc = b * b - cc
+    t = -b - np.sqrt(np.maximum(disc, 0))
+    t = np.where(cc <= 0, 0.0, np.where((disc >= 0) & (t >= 0), t, np.inf))
+    t = np.where(shapes.owner[None, None, :] == owner[:, None, None], np.inf, t)
+    best = t.min(axis=2)
+    # walls: the square's sides
+    for a, e in zip(shapes.seg_a, shapes.seg_b - shapes.seg_a, strict=True):
+        ao = a - o
+        den = u[..., 0] * e[1] - u[..., 1] * e[0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tw = (ao[..., 0] * e[1] - ao[..., 1] * e[0]) / den
+            sw = (ao[..., 0] * u[..., 1] - ao[..., 1] * u[..., 0]) / den
+        best = np.minimum(best, np.where((np.abs(den) > 1e-12) & (tw >= 0) & (sw >= 0) & (sw <= 1), tw, np.inf))
+    return np.where(best <= max_range, best, np.inf)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_rings_match_brute_force(seed):
+    shapes = crowd(seed)
+    rng = np.random.default_rng(100 + seed)
+    robots = np.flatnonzero(shapes.owner >= 0)[:120]
+    poses = np.column_stack([shapes.centres[robots], rng.uniform(-np.pi, np.pi, len(robots))])
+    angles = np.radians(7.5 + 15 * np.arange(24))
+    dirs = np.column_stack([np.cos(angles), np.sin(angles)])
+    pos = 0.06 * dirs
+    got = cast_rings(poses, robots, pos, dirs, 0.3, shapes.circle_args(), shapes.wall_args())
+    want = brute_rings(poses, robots, pos, dirs, 0.3, shapes)
+    assert shapes.grid.nx * shapes.grid.ny > 1000
+    assert np.isfinite(want).mean() > 0.1  # the crowd is dense enough for many hits
+    np.testing.assert_allclose(got, want, atol=1e-12)
+
+
+def brute_hidden(eyes, light, owner, shapes):
+    p, q = eyes, np.broadcast_to(light, eyes.shape)
+    d = q[:, :2] - p[:, :2]
+    length = np.linalg.norm(d, axis=1)
+    u = d / length[:, None]
+    oc = p[:, None, :2] - shapes.centres[None]
+    b = np.einsum("ni,nji->nj", u, oc)
+    c = np.einsum("nji,nji->nj", oc, oc) - shapes.radii**2
+    disc = b * b - c
+    root = np.sqrt(np.maximum(disc, 0))
+    t_in = np.clip((-b - root) / length[:, None], 0, 1)
+    t_out = np.clip((-b + root) / length[:, None], 0, 1)
+    dz = (q[:, 2] - p[:, 2])[:, None]
+    z_low = p[:, 2, None] + np.minimum(t_in * dz, t_out * dz)
+    hit = (disc > 0) & (t_out > t_in) & (z_low <= shapes.heights[None])
+    skip = (shapes.owner[None] == owner[:, None]) | (shapes.owner[None] == -1)
+    return (hit & ~skip).any(axis=1)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_long_sight_lines_match_brute_force(seed):
+    """Light across the whole crowd: a robot reads the light exactly where brute force finds
+    no circle (other than itself and objects) between its eye and the light."""
+    shapes = crowd(seed)
+    robots = np.flatnonzero(shapes.owner >= 0)
+    poses = np.column_stack([shapes.centres[robots], np.zeros(len(robots))])
+    light = np.array([[SIZE / 2, 0.05, 0.4]])
+    dirs = np.array([[0.0, -1.0]])  # one sensor facing the light's wall
+    got = light_readings(poses, 0.1, robots, dirs, light, np.ones(1), shapes.circle_args(), shapes.wall_args())
+    eyes = np.column_stack([poses[:, :2], np.full(len(robots), 0.1)])
+    hidden = brute_hidden(eyes, light[0], robots, shapes)
+    assert 0.2 < hidden.mean() < 0.95  # many lines blocked, many clear: the test can tell
+    np.testing.assert_array_equal(got[:, 0] == 0.0, hidden)
+
+
+def test_nearest_targets_sorted_within_range():
+    shapes = crowd(3)
+    rng = np.random.default_rng(7)
+    poses = np.column_stack([rng.uniform(1, SIZE - 1, (50, 2)), rng.uniform(-np.pi, np.pi, 50)])
+    targets = np.column_stack([shapes.centres, shapes.heights])
+    owners = np.arange(len(targets))  # robot i owns target i
+    idx, dist, bearing = nearest_targets(poses, 0.2, np.arange(50), 1.0, 5, targets, owners, shapes.wall_args())
+    for i in range(50):
+        d = np.linalg.norm(targets[:, :2] - poses[i, :2], axis=1)
+        d[i] = np.inf  # its own
+        want = np.argsort(d, kind="stable")[:5]
+        want = want[d[want] <= 1.0]
+        assert list(idx[i, : len(want)]) == list(want)
+        assert np.all(idx[i, len(want) :] == -1)
+        rel = targets[want, :2] - poses[i, :2]
+        np.testing.assert_allclose(dist[i, : len(want)], d[want], atol=1e-12)
+        np.testing.assert_allclose(
+            bearing[i, : len(want)], np.angle(np.exp(1j * (np.arctan2(rel[:, 1], rel[:, 0]) - poses[i, 2]))), atol=1e-12
+        )
