@@ -44,7 +44,7 @@ class Case:
     def scenario(self, fidelity: str) -> dict:
         if self.name == "brutschy-18":
             return {
-                "run": {"physics_dt": 0.01, "control_period": 0.2, "sample_period": 5.0},
+                "run": {"control_period": 0.2, "sample_period": 5.0},
                 "arena": {"preset": "brutschy2012-asymmetric"},
                 "swarm": [
                     {
@@ -66,7 +66,7 @@ class Case:
             "controller": "random_walk",
             "sensors": {"noise": "pini2013"},
         }
-        run = {"physics_dt": 0.01, "control_period": 0.1, "sample_period": 1.0}
+        run = {"control_period": 0.1, "sample_period": 1.0}  # physics_dt: by fidelity
         if self.name == "pini-20":
             return {"run": run, "arena": {"preset": "pini2013"}, "swarm": [{**walk, "count": 20}]}
         side = float(np.sqrt(self.robots / SCALE_DENSITY))

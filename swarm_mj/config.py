@@ -8,6 +8,7 @@ validates; ``ConfigError`` carries the message a user sees.
 from __future__ import annotations
 
 import difflib
+import math
 import tomllib
 from pathlib import Path
 from typing import Any, Literal
@@ -29,18 +30,21 @@ class _Strict(BaseModel):
 class RunConfig(_Strict):
     duration: float = Field(60.0, gt=0, description="simulated seconds")
     seed: int = Field(0, ge=0)
-    physics_dt: float = Field(0.01, gt=0, le=0.05, description="physics step, s")
+    physics_dt: float | None = Field(
+        None, gt=0, le=0.05, description="physics step, s (default: by fidelity, see default_physics_dt)"
+    )
     control_period: float = Field(0.1, gt=0, le=10.0, description="controller period, s")
     sample_period: float = Field(1.0, gt=0, description="metrics and trajectory sampling, s")
 
     @model_validator(mode="after")
     def _divisible(self) -> RunConfig:
-        ratio = self.control_period / self.physics_dt
-        if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
-            raise ValueError(
-                f"run.control_period = {self.control_period} must be a whole multiple of "
-                f"run.physics_dt = {self.physics_dt} (ratio {ratio:.4g})"
-            )
+        if self.physics_dt is not None:
+            ratio = self.control_period / self.physics_dt
+            if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
+                raise ValueError(
+                    f"run.control_period = {self.control_period} must be a whole multiple of "
+                    f"run.physics_dt = {self.physics_dt} (ratio {ratio:.4g})"
+                )
         ratio = self.sample_period / self.control_period
         if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
             raise ValueError(
@@ -52,6 +56,20 @@ class RunConfig(_Strict):
     @property
     def substeps(self) -> int:
         return round(self.control_period / self.physics_dt)
+
+
+#: Largest default physics step per fidelity, s. Full: tracks on the floor need 10 ms (the
+#: contacts' 20 ms time constant is two steps). Fast: planar bodies touch only each other and
+#: the walls; at 20 ms (the contact time constant one step, see World) two robots meeting
+#: head-on overlap by at most 6 mm, at 50 ms by 14-24 mm (tests/test_contacts.py holds 5 mm at 0.2 m/s).
+MAX_DEFAULT_DT = {"full": 0.01, "fast": 0.02}
+
+
+def default_physics_dt(control_period: float, fidelities: list[str]) -> float:
+    """The largest step that divides the control period and is at most the finest fidelity's
+    ``MAX_DEFAULT_DT``: 0.01 s with any full-fidelity swarm, 0.02 s when all are fast."""
+    limit = min(MAX_DEFAULT_DT[f] for f in fidelities)
+    return control_period / math.ceil(control_period / limit - 1e-9)
 
 
 class ZoneConfig(_Strict):
@@ -220,6 +238,8 @@ class Config(_Strict):
 
     @model_validator(mode="after")
     def _cross(self) -> Config:
+        if self.run.physics_dt is None:
+            self.run.physics_dt = default_physics_dt(self.run.control_period, [s.fidelity for s in self.swarm])
         layout = self.arena.layout()
         w, h = layout.size
         for i, s in enumerate(self.swarm):

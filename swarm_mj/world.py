@@ -28,6 +28,8 @@ from swarm_mj.sensors import GroupSenses, proximity_mujoco
 
 #: Colour of an LED ring whose LEDs are off (RGBA).
 RING_OFF = np.array([0.9, 0.9, 0.9, 0.3])
+#: Contacts' time constant (MuJoCo's default), s; never below one physics step.
+CONTACT_TIMECONST = 0.02
 #: Free space kept between robots (and objects) when placing them, m.
 PLACEMENT_CLEARANCE = 0.02
 
@@ -220,6 +222,8 @@ class World:
         except Exception as exc:
             raise ValueError(f"cannot compile the world: {exc}") from exc
         self.model.flg_surfacevel = 1
+        if run.physics_dt > CONTACT_TIMECONST / 2:
+            self._stiffen_planar_contacts(run.physics_dt)
         self.data = mujoco.MjData(self.model)
         self.spec = spec
         m = self.model
@@ -313,6 +317,22 @@ class World:
             object_radius=self.objects.radius,
         )
         self.reset()
+
+    def _stiffen_planar_contacts(self, dt: float) -> None:
+        """Contacts of planar (fast) robots and walls keep a one-step time constant at steps above
+        10 ms, where MuJoCo ("refsafe") would soften every contact to two steps: at 20 ms two robots
+        meeting head-on at 0.2 m/s then overlap 0.7 mm instead of 7.7 mm. Bodies with a free joint
+        (objects, full-fidelity robots), the floor and the gripper welds keep two steps, which they
+        need to stay stable."""
+        m = self.model
+        m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_REFSAFE
+        free = m.jnt_type[m.body_jntadr[m.geom_bodyid]] == mujoco.mjtJoint.mjJNT_FREE
+        free &= m.body_jntnum[m.geom_bodyid] > 0
+        floor = m.geom_type == mujoco.mjtGeom.mjGEOM_PLANE
+        m.eq_solref[:, 0] = np.maximum(m.eq_solref[:, 0], 2 * dt)
+        m.geom_solref[:, 0] = np.where(
+            free | floor, np.maximum(m.geom_solref[:, 0], 2 * dt), np.maximum(m.geom_solref[:, 0], dt)
+        )
 
     # --- state ---------------------------------------------------------------------------------
 
