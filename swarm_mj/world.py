@@ -229,6 +229,12 @@ class World:
         m = self.model
 
         ob = np.array([m.body(f"{n}/{k}").id for n, k in zip(obj_names, obj_kinds, strict=True)], dtype=int)
+        # Objects at rest sleep (MuJoCo skips their contacts and dynamics until something touches,
+        # grips or moves them: 20 foot-bots and 5 resting objects step 53 -> 35 us); robots never
+        # do, as their drive (surface velocities, servo targets) would not wake them.
+        m.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_SLEEP
+        m.tree_sleep_policy[:] = mujoco.mjtSleepPolicy.mjSLEEP_NEVER
+        m.tree_sleep_policy[m.body_treeid[ob]] = mujoco.mjtSleepPolicy.mjSLEEP_ALLOWED
         self.objects = Objects(
             names=obj_names,
             kinds=obj_kinds,

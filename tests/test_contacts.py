@@ -28,3 +28,18 @@ def test_head_on_robots_do_not_overlap(robot_fidelity):
         closest = min(closest, np.linalg.norm(p[0, :2] - p[1, :2]))
     assert closest >= 2 * r - 0.005, f"robots overlap: centres {closest:.4f} m apart, 2r = {2 * r}"
     assert closest < 2 * r + 0.01  # they met
+
+
+def test_resting_object_sleeps_and_is_pushed(robot_fidelity):
+    """Objects at rest sleep (MuJoCo skips them); a robot driving into one wakes and pushes it."""
+    robot, fidelity = robot_fidelity
+    arena = {"size": [3.0, 3.0], "sources": [{"pos": [2.0, 1.5], "count": 1, "object": f"{robot}_object"}]}
+    world = make_world(robot=robot, fidelity=fidelity, poses=[[1.0, 1.5, 0.0]], arena=arena)
+    drive(world, 0.0, 0.0, 3.0)
+    tree = world.model.body_treeid[world.objects.body_ids[0]]
+    assert world.data.tree_asleep[tree] >= 0, "the resting object should be asleep"
+    robot_tree = world.model.body_treeid[world.groups[0].body_ids[0]]
+    assert world.data.tree_asleep[robot_tree] < 0, "robots never sleep"
+    before = world.object_positions()[0].copy()
+    drive(world, 0.2, 0.2, 8.0)
+    assert world.object_positions()[0][0] - before[0] > 0.2  # pushed ahead of the robot
