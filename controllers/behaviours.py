@@ -1,61 +1,113 @@
-"""Shared behaviours, batched over robots: light direction, obstacle avoidance, steering,
-random walk. They read only an observation and the robot's own constants."""
+"""Shared behaviours: light direction, obstacle avoidance, steering, random walk. They read only
+an observation and the robot's own constants.
+
+Each behaviour is a compiled per-robot function (numba; ``*_one``) that compiled controllers
+call in their loops, with a batched numpy-facing wrapper over all robots for the others.
+"""
 
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
 
 from swarm_mj.control import Observation
 from swarm_mj.robots import RobotType
 
+_jit = numba.njit(cache=True, nogil=True)
+
+
+@_jit
+def wrap_one(angle: float) -> float:
+    """An angle wrapped to [-pi, pi]."""
+    return math.atan2(math.sin(angle), math.cos(angle))
+
 
 def wrap(angle: np.ndarray) -> np.ndarray:
-    """Angles wrapped to (-pi, pi]."""
-    return np.angle(np.exp(1j * np.asarray(angle)))
+    """Angles wrapped to [-pi, pi]."""
+    angle = np.asarray(angle, float)
+    return np.arctan2(np.sin(angle), np.cos(angle))
+
+
+@_jit
+def light_one(light: np.ndarray, sensor_dir: np.ndarray) -> tuple[float, float]:
+    """Bearing of the light (rad, robot frame) and the strength of the light vector: the vector
+    sum of one robot's light readings along its sensors' unit directions (k, 2)."""
+    vx = 0.0
+    vy = 0.0
+    for j in range(len(light)):
+        vx += light[j] * sensor_dir[j, 0]
+        vy += light[j] * sensor_dir[j, 1]
+    return math.atan2(vy, vx), math.hypot(vx, vy)
 
 
 def light_direction(obs: Observation, robot: RobotType) -> tuple[np.ndarray, np.ndarray]:
-    """Bearing of the light (rad, robot frame) and the strength of the light vector, (n,) each.
-
-    The vector sum of the light readings along the sensors' directions (as an s-bot or foot-bot
-    derives the light's direction from its ring).
-    """
-    vx = obs.light @ robot.ir_dir[:, 0]  # the sensors' unit directions: cos, sin of their bearings
-    vy = obs.light @ robot.ir_dir[:, 1]
-    return np.arctan2(vy, vx), np.hypot(vx, vy)
+    """Bearing of the light (rad, robot frame) and the strength of the light vector, (n,) each
+    (as an s-bot or foot-bot derives the light's direction from its ring)."""
+    v = obs.light @ robot.ir_dir
+    return np.arctan2(v[:, 1], v[:, 0]), np.hypot(v[:, 0], v[:, 1])
 
 
-def avoidance(obs: Observation, robot: RobotType) -> np.ndarray:
-    """(n, 2) repulsion vector in the robot frame from the proximity readings (0 when clear):
-    each sensor pushes away from what it sees, harder the closer it is."""
-    closeness = np.clip(1.0 - obs.proximity / robot.proximity_range, 0.0, 1.0)
-    return -(closeness @ robot.ir_dir)
+@_jit
+def goal_with_avoidance_one(
+    goal_bearing: float, proximity: np.ndarray, sensor_dir: np.ndarray, proximity_range: float, weight: float
+) -> float:
+    """Bearing of (unit goal vector + weight * repulsion) for one robot: each IR sensor pushes
+    away from what it sees, harder the closer it is (closeness 1 - reading / range)."""
+    gx = math.cos(goal_bearing)
+    gy = math.sin(goal_bearing)
+    for j in range(len(proximity)):
+        closeness = min(max(1.0 - proximity[j] / proximity_range, 0.0), 1.0)
+        gx -= weight * closeness * sensor_dir[j, 0]
+        gy -= weight * closeness * sensor_dir[j, 1]
+    return math.atan2(gy, gx)
 
 
-def steer(
-    bearing: np.ndarray, speed: float | np.ndarray, turn_in_place: float = np.radians(60)
-) -> tuple[np.ndarray, np.ndarray]:
-    """Track speeds that head for ``bearing`` (rad, robot frame): turn on the spot when it is
-    more than ``turn_in_place`` off, else drive forward steering proportionally."""
-    bearing = wrap(bearing)
-    speed = np.asarray(speed, float)  # scalar or (n,): broadcasts against bearing
-    gain = np.clip(bearing / (np.pi / 2), -1.0, 1.0)
-    left = speed * (1.0 - gain)
-    right = speed * (1.0 + gain)
-    spin = np.abs(bearing) > turn_in_place
-    left = np.where(spin, -speed * np.sign(bearing), np.minimum(left, speed))
-    right = np.where(spin, speed * np.sign(bearing), np.minimum(right, speed))
-    return left, right
+@_jit
+def _goal_with_avoidance(goal_bearing, proximity, sensor_dir, proximity_range, weight):
+    out = np.empty(len(goal_bearing))
+    for i in range(len(out)):
+        out[i] = goal_with_avoidance_one(goal_bearing[i], proximity[i], sensor_dir, proximity_range, weight)
+    return out
 
 
 def goal_with_avoidance(
     goal_bearing: np.ndarray, obs: Observation, robot: RobotType, weight: float = 2.0
 ) -> np.ndarray:
-    """Bearing of (unit goal vector + weight * repulsion): head for the goal, around obstacles."""
-    rep = avoidance(obs, robot)
-    gx = np.cos(goal_bearing) + weight * rep[:, 0]
-    gy = np.sin(goal_bearing) + weight * rep[:, 1]
-    return np.arctan2(gy, gx)
+    """Bearings (n,) that head for the goal bearings, around the obstacles the proximity ring sees."""
+    goal = np.ascontiguousarray(np.broadcast_to(np.asarray(goal_bearing, float), (len(obs.proximity),)))
+    return _goal_with_avoidance(goal, obs.proximity, robot.ir_dir, robot.proximity_range, float(weight))
+
+
+@_jit
+def steer_one(bearing: float, speed: float, turn_in_place: float) -> tuple[float, float]:
+    """Track speeds (left, right) that head for ``bearing`` (rad, robot frame): turn on the spot
+    when it is more than ``turn_in_place`` off, else drive forward steering proportionally."""
+    bearing = wrap_one(bearing)
+    if abs(bearing) > turn_in_place:
+        turn = speed if bearing > 0 else (-speed if bearing < 0 else 0.0)
+        return -turn, turn
+    gain = min(max(bearing / (math.pi / 2), -1.0), 1.0)
+    return min(speed * (1.0 - gain), speed), min(speed * (1.0 + gain), speed)
+
+
+@_jit
+def _steer(bearing, speed, turn_in_place):
+    left = np.empty(len(bearing))
+    right = np.empty(len(bearing))
+    for i in range(len(bearing)):
+        left[i], right[i] = steer_one(bearing[i], speed[i], turn_in_place)
+    return left, right
+
+
+def steer(
+    bearing: np.ndarray, speed: float | np.ndarray, turn_in_place: float = np.radians(60)
+) -> tuple[np.ndarray, np.ndarray]:
+    """Track speeds (left, right), (n,) each, for bearings (n,); see ``steer_one``."""
+    bearing = np.ascontiguousarray(bearing, float)
+    speed = np.ascontiguousarray(np.broadcast_to(np.asarray(speed, float), bearing.shape))
+    return _steer(bearing, speed, float(turn_in_place))
 
 
 def random_walk_turns(rng: np.random.Generator, heading: np.ndarray, probability: float, max_turn: float) -> np.ndarray:

@@ -13,14 +13,19 @@ Three variants share the state machine (``mode``):
 
 LED colours (what other robots' cameras see): harvester green, harvester carrying yellow,
 storer blue, storer carrying cyan, switching red.
+
+The state machine runs per robot in compiled code (``_step``, numba): one call per group and
+control cycle, as ARGoS runs a controller's ControlStep per robot.
 """
 
 from __future__ import annotations
 
-import numpy as np
-from scipy.special import expit
+import math
 
-from controllers.behaviours import goal_with_avoidance, light_direction, steer, wrap
+import numba
+import numpy as np
+
+from controllers.behaviours import goal_with_avoidance_one, light_one, steer_one, wrap_one
 from swarm_mj.control import GRIP_NOTHING_IN_REACH, Command, Controller, Observation
 
 HARVEST, STORE = 0, 1
@@ -38,9 +43,7 @@ STATES = (
     "switching",
 )
 
-#: States that head for the light (the others head away from it), and states standing still.
-TOWARD_LIGHT = np.isin(np.arange(len(STATES)), (TO_INTERFACE_H, TO_NEST, WAIT_H))
-STANDING = np.isin(np.arange(len(STATES)), (HARVESTING, STORING, WAIT_H, SWITCHING))
+MODES = ("method", "fixed", "single")
 
 LED_ORDER = ("harvester", "harvester_carrying", "storer", "storer_carrying", "switching")
 LED = {
@@ -65,21 +68,15 @@ FLOOR_UNKNOWN, FLOOR_WHITE, FLOOR_LIGHT_GREY = -1, 0, 1
 LIGHT_SEEN = 0.01
 
 
-def _object_blobs(blobs) -> np.ndarray:
-    """(n, k) blobs that are objects' colour marks: LED colours are pure (each channel 0 or 1),
-    marks are not."""
-    mid = (blobs.colour > 0.2) & (blobs.colour < 0.8)
-    return blobs.valid & mid.any(axis=2)
-
-
-def _nearest(blobs, mask: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """For each robot, whether a blob in ``mask`` is seen (and the robot is in ``rows``), and the
-    nearest one's distance and bearing."""
-    dist = np.where(mask, blobs.distance, np.inf)
-    best = np.argmin(dist, axis=1)
-    idx = np.arange(len(best))
-    d = dist[idx, best]
-    return rows & np.isfinite(d), d, blobs.bearing[idx, best]
+@numba.vectorize(["float64(float64, float64, float64, float64, float64, float64)"], cache=True)
+def _switch_probability(d, d_own, d_other, m, k, gamma):
+    r = d_own * max(d_own, d_other) / d_other  # Eqs. 4-5
+    theta = (d / r - m) / k  # Eq. 3
+    # Eq. 2: gamma / (1 + e^-theta), without overflow for small k
+    if theta >= 0:
+        return gamma / (1.0 + math.exp(-theta))
+    e = math.exp(theta)
+    return gamma * e / (1.0 + e)
 
 
 def switch_probability(d, d_own, d_other, m: float, k: float, gamma: float) -> np.ndarray:
@@ -94,10 +91,7 @@ def switch_probability(d, d_own, d_other, m: float, k: float, gamma: float) -> n
     Returns:
         p_ij = gamma / (1 + exp(-theta)), theta = (d / r - m) / k, r = d^_ij max(d^_ij, d^_ji) / d^_ji.
     """
-    d, d_own, d_other = (np.asarray(x, float) for x in (d, d_own, d_other))
-    r = d_own * np.maximum(d_own, d_other) / d_other  # Eqs. 4-5
-    theta = (d / r - m) / k  # Eq. 3
-    return gamma * expit(theta)  # Eq. 2: gamma / (1 + e^-theta), without overflow for small k
+    return _switch_probability(d, d_own, d_other, float(m), float(k), float(gamma))
 
 
 def cumulative_switch_probability(
@@ -180,142 +174,236 @@ class InterfaceDelay(Controller):
     # --- the state machine ------------------------------------------------------------------
 
     def step(self, obs: Observation) -> Command:
-        p, n, dt = self.params, self.n, obs.dt
+        p, n = self.params, self.n
         rt = self.robot
-        all_black = obs.ground.max(axis=1) < BLACK_BELOW
-        # every ground sensor on grey: a border between black and white averages to grey too
-        grey = np.all((obs.ground > GREY_RANGE[0]) & (obs.ground < GREY_RANGE[1]), axis=1)
-        white = obs.ground.min(axis=1) > WHITE_ABOVE
-        light_grey = np.all((obs.ground > LIGHT_GREY_RANGE[0]) & (obs.ground < LIGHT_GREY_RANGE[1]), axis=1)
-        self.last_floor[white] = FLOOR_WHITE
-        self.last_floor[light_grey] = FLOOR_LIGHT_GREY
-        self.last_floor[all_black] = FLOOR_UNKNOWN
-        # source and nest are both grey: what the robot crossed to get there tells them apart
-        source = grey & (self.last_floor == FLOOR_WHITE)
-        nest = grey & (self.last_floor == FLOOR_LIGHT_GREY)
-        light, strength = light_direction(obs, rt)
-        # a robot that loses sight of the light keeps its last bearing, turned by its odometry
-        yaw = obs.odometry[:, 2]
-        seen = strength > LIGHT_SEEN
-        self.light_memory = np.where(seen, wrap(light + yaw), self.light_memory)
-        light = np.where(seen, light, wrap(self.light_memory - yaw))
-        holding = obs.holding
-        s = self.state
-        self.last_delay[:] = np.nan
-
-        # transitions ------------------------------------------------------------------------
-        # harvesters
-        s[(s == TO_SOURCE) & source] = HARVESTING
-        s[(s == HARVESTING) & holding] = TO_INTERFACE_H
-        arrive_h = (s == TO_INTERFACE_H) & all_black
-        s[arrive_h] = WAIT_H
-        self.wait[arrive_h] = 0.0
-        handed = (s == WAIT_H) & ~holding  # a storer took the object: subtask complete
-        self._complete(handed, HARVEST)
-        s[handed] = TO_SOURCE
-        # storers
-        s[(s == TO_NEST) & nest] = STORING
-        s[(s == STORING) & ~holding] = TO_INTERFACE_S
-        arrive_s = (s == TO_INTERFACE_S) & all_black
-        s[arrive_s] = WAIT_S
-        self.wait[arrive_s] = 0.0
-        received = (s == WAIT_S) & holding
-        self._complete(received, STORE)
-        s[received] = TO_NEST
-        # waiting, and switching
-        waiting = (s == WAIT_H) | (s == WAIT_S)
-        self.wait[waiting] += dt
-        if p["mode"] == "single":
-            switch = waiting.copy()  # one group: every arrival at the interface is a task switch
-        elif p["mode"] == "method":
-            own = self.d_hat[np.arange(n), self.role]
-            other = self.d_hat[np.arange(n), 1 - self.role]
-            prob = switch_probability(self.wait, own, other, p["m"], p["k"], p["gamma"])
-            switch = waiting & (self.rng.random(n) < prob)
-        else:
-            switch = np.zeros(n, bool)
-        if np.any(switch):
-            self.role[switch] = 1 - self.role[switch]
-            s[switch] = SWITCHING
-            self.wait[switch] = 0.0
-        switching = s == SWITCHING
-        self.wait[switching] += dt * (~switch[switching])
-        done = switching & (self.wait >= p["switch_cost"])
-        s[done & (self.role == STORE) & holding] = TO_NEST
-        s[done & (self.role == STORE) & ~holding] = WAIT_S
-        s[done & (self.role == HARVEST) & holding] = WAIT_H
-        s[done & (self.role == HARVEST) & ~holding] = TO_SOURCE
-        self.wait[done] = 0.0
-
-        # actions ----------------------------------------------------------------------------
-        goal = np.where(TOWARD_LIGHT[s], light, wrap(light + np.pi))
-        left, right = steer(goal_with_avoidance(goal, obs, rt), p["speed"])
-        still = STANDING[s]
-        # harvesters settle one second into the interface, and go back in if pushed out of it
-        wait_h = s == WAIT_H
-        moving_in = wait_h & ((all_black & (self.wait < p["settle_time"])) | white)
-        still &= ~moving_in
-        grip = s == HARVESTING
-        release = s == STORING
         b = obs.blobs
-        objects = _object_blobs(b)
-        # harvesters in the source go for an object they see (physical objects); with none in
-        # sight they grip where they are (abstract objects), and search when that finds nothing
-        harvesting = s == HARVESTING
-        if np.any(harvesting & objects.any(axis=1)):
-            seen_o, d_o, b_o = _nearest(b, objects, harvesting)
-            l_go, r_go = steer(b_o, 0.5 * p["speed"], turn_in_place=np.radians(30))
-            left, right = np.where(seen_o, l_go, left), np.where(seen_o, r_go, right)
-            still &= ~seen_o
-            grip = (harvesting & ~seen_o) | (seen_o & (d_o <= p["object_reach"]))
-        lost = harvesting & ~objects.any(axis=1) & (obs.grip_result == GRIP_NOTHING_IN_REACH)
-        if np.any(lost):
-            left, right = np.where(lost, -0.3 * p["speed"], left), np.where(lost, 0.3 * p["speed"], right)
-            still &= ~lost
-        # storers in the interface look for a waiting harvester (a yellow blob), or for the object
-        # it holds (physical objects), and go to it
-        searching = s == WAIT_S
-        if np.any(searching):
-            yellow = b.valid & (b.colour[..., 0] > 0.5) & (b.colour[..., 1] > 0.8) & (b.colour[..., 2] < 0.5)
-            seen, d_best, bearing = _nearest(b, yellow, searching)
-            reach = np.full(n, float(p["transfer_reach"]))
-            # an object is worth going for only in a waiting harvester's gripper (next to a yellow blob)
-            dist = np.where(b.valid, b.distance, 1e6)
-            x, y = dist * np.cos(b.bearing), dist * np.sin(b.bearing)
-            near = (x[:, :, None] - x[:, None, :]) ** 2 + (y[:, :, None] - y[:, None, :]) ** 2 < 0.2**2
-            offered = objects & (near & yellow[:, None, :]).any(axis=2)
-            seen_o, d_o, b_o = _nearest(b, offered, searching)
-            d_best, bearing = np.where(seen_o, d_o, d_best), np.where(seen_o, b_o, bearing)
-            reach = np.where(seen_o, p["object_reach"], reach)
-            seen |= seen_o
-            l_go, r_go = steer(bearing, 0.5 * p["speed"], turn_in_place=np.radians(30))
-            close = seen & (d_best <= reach)
-            left = np.where(seen, l_go, left)
-            right = np.where(seen, r_go, right)
-            # nobody in sight: stay in the interface, turning slowly; out of it: back in
-            idle = searching & ~seen
-            left = np.where(idle, -0.2 * p["speed"], left)
-            right = np.where(idle, 0.2 * p["speed"], right)
-            out_white, out_grey = idle & white, idle & light_grey
-            if np.any(out_white | out_grey):
-                back = np.where(out_white, light, wrap(light + np.pi))
-                l_back, r_back = steer(goal_with_avoidance(back, obs, rt), 0.5 * p["speed"])
-                left = np.where(out_white | out_grey, l_back, left)
-                right = np.where(out_white | out_grey, r_back, right)
-            still |= close
-            grip = grip | close
-        left = np.where(still, 0.0, left)
-        right = np.where(still, 0.0, right)
-        return Command(left=left, right=right, grip=grip, release=release, leds=self._leds(holding))
-
-    def _complete(self, rows: np.ndarray, task: int) -> None:
-        """Brutschy 2012, Sect. 3.2.2: d^ <- 0.2 d^ + 0.8 d when a subtask completes."""
-        if np.any(rows):
-            self.d_hat[rows, task] = 0.2 * self.d_hat[rows, task] + 0.8 * self.wait[rows]
-            self.last_delay[rows] = self.wait[rows]
+        # the method's draw for every robot and cycle (used where a robot waits)
+        u = self.rng.random(n) if p["mode"] == "method" else np.zeros(n)
+        left, right = np.zeros(n), np.zeros(n)
+        grip, release = np.zeros(n, bool), np.zeros(n, bool)
+        _step(
+            self.state,
+            self.role,
+            self.wait,
+            self.d_hat,
+            self.last_delay,
+            self.last_floor,
+            self.light_memory,
+            obs.ground,
+            obs.light,
+            obs.proximity,
+            obs.odometry[:, 2].copy(),
+            obs.holding,
+            obs.grip_result,
+            b.distance,
+            b.bearing,
+            b.colour,
+            b.valid,
+            u,
+            rt.ir_dir,
+            float(rt.proximity_range),
+            MODES.index(p["mode"]),
+            float(obs.dt),
+            float(p["m"]),
+            float(p["k"]),
+            float(p["gamma"]),
+            float(p["switch_cost"]),
+            float(p["speed"]),
+            float(p["transfer_reach"]),
+            float(p["settle_time"]),
+            float(p["object_reach"]),
+            left,
+            right,
+            grip,
+            release,
+        )
+        return Command(left=left, right=right, grip=grip, release=release, leds=self._leds(obs.holding))
 
     def _leds(self, holding: np.ndarray) -> np.ndarray:
         """(n, 3) ring colours: role and load, red while switching (LED_TABLE rows)."""
         row = 2 * self.role.astype(int) + holding.astype(int)  # harvester, +carrying, storer, +carrying
         row = np.where(self.state == SWITCHING, 4, row)
         return LED_TABLE[row]
+
+
+# --- the state machine, per robot (compiled) -----------------------------------------------------
+
+TURN_APPROACH = math.radians(30)  # turn on the spot above this when approaching a blob
+TURN_CRUISE = math.radians(60)
+
+
+@numba.njit(cache=True, nogil=True)
+def _is_object(colour) -> bool:
+    """An object's colour mark: LED colours are pure (each channel 0 or 1), marks are not."""
+    for c in range(3):
+        if 0.2 < colour[c] < 0.8:
+            return True
+    return False
+
+
+@numba.njit(cache=True, nogil=True)
+def _is_yellow(colour) -> bool:
+    """A waiting harvester's ring (harvester carrying: yellow)."""
+    return colour[0] > 0.5 and colour[1] > 0.8 and colour[2] < 0.5
+
+
+@numba.njit(cache=True, nogil=True)
+def _step(
+    state, role, wait, d_hat, last_delay, last_floor, light_memory,
+    ground, light_readings, proximity, yaw, holding, grip_result,
+    blob_distance, blob_bearing, blob_colour, blob_valid, u,
+    sensor_dir, proximity_range, mode, dt, m, k, gamma, switch_cost,
+    speed, transfer_reach, settle_time, object_reach,
+    left, right, grip, release,
+):  # fmt: skip
+    """One control cycle of every robot: the Fig. 7 transitions, then the actions. Updates the
+    robots' state arrays in place and writes left, right, grip and release."""
+    n, nb = len(state), blob_distance.shape[1]
+    for i in range(n):
+        lo, hi = ground[i].min(), ground[i].max()
+        all_black = hi < BLACK_BELOW
+        # every ground sensor on grey: a border between black and white averages to grey too
+        grey = lo > GREY_RANGE[0] and hi < GREY_RANGE[1]
+        white = lo > WHITE_ABOVE
+        light_grey = lo > LIGHT_GREY_RANGE[0] and hi < LIGHT_GREY_RANGE[1]
+        if white:
+            last_floor[i] = FLOOR_WHITE
+        if light_grey:
+            last_floor[i] = FLOOR_LIGHT_GREY
+        if all_black:
+            last_floor[i] = FLOOR_UNKNOWN
+        # source and nest are both grey: what the robot crossed to get there tells them apart
+        source = grey and last_floor[i] == FLOOR_WHITE
+        nest = grey and last_floor[i] == FLOOR_LIGHT_GREY
+        # a robot that loses sight of the light keeps its last bearing, turned by its odometry
+        light, strength = light_one(light_readings[i], sensor_dir)
+        if strength > LIGHT_SEEN:
+            light_memory[i] = wrap_one(light + yaw[i])
+        else:
+            light = wrap_one(light_memory[i] - yaw[i])
+        held = holding[i]
+        s = state[i]
+        last_delay[i] = np.nan
+
+        # transitions ------------------------------------------------------------------------
+        # harvesters
+        if s == TO_SOURCE and source:
+            s = HARVESTING
+        if s == HARVESTING and held:
+            s = TO_INTERFACE_H
+        if s == TO_INTERFACE_H and all_black:
+            s = WAIT_H
+            wait[i] = 0.0
+        if s == WAIT_H and not held:  # a storer took the object: subtask complete
+            _complete(d_hat, last_delay, wait, i, HARVEST)
+            s = TO_SOURCE
+        # storers
+        if s == TO_NEST and nest:
+            s = STORING
+        if s == STORING and not held:
+            s = TO_INTERFACE_S
+        if s == TO_INTERFACE_S and all_black:
+            s = WAIT_S
+            wait[i] = 0.0
+        if s == WAIT_S and held:
+            _complete(d_hat, last_delay, wait, i, STORE)
+            s = TO_NEST
+        # waiting, and switching
+        waiting = s == WAIT_H or s == WAIT_S
+        if waiting:
+            wait[i] += dt
+        switch = False
+        if waiting and mode == 2:  # one group: every arrival at the interface is a task switch
+            switch = True
+        elif waiting and mode == 0:
+            r = role[i]
+            switch = u[i] < _switch_probability(wait[i], d_hat[i, r], d_hat[i, 1 - r], m, k, gamma)
+        if switch:
+            role[i] = 1 - role[i]
+            s = SWITCHING
+            wait[i] = 0.0
+        elif s == SWITCHING:
+            wait[i] += dt
+        if s == SWITCHING and wait[i] >= switch_cost:
+            if role[i] == STORE:
+                s = TO_NEST if held else WAIT_S
+            else:
+                s = WAIT_H if held else TO_SOURCE
+            wait[i] = 0.0
+        state[i] = s
+
+        # actions ----------------------------------------------------------------------------
+        goal = light if (s == TO_INTERFACE_H or s == TO_NEST or s == WAIT_H) else wrap_one(light + np.pi)
+        bearing = goal_with_avoidance_one(goal, proximity[i], sensor_dir, proximity_range, 2.0)
+        vl, vr = steer_one(bearing, speed, TURN_CRUISE)
+        still = s == HARVESTING or s == STORING or s == WAIT_H or s == SWITCHING
+        # harvesters settle one second into the interface, and go back in if pushed out of it
+        if s == WAIT_H and ((all_black and wait[i] < settle_time) or white):
+            still = False
+        gripping = s == HARVESTING
+        release[i] = s == STORING
+        # the nearest object mark, the nearest yellow ring, and the nearest object next to one
+        best_o, best_y, best_offer = -1, -1, -1
+        for j in range(nb):
+            if not blob_valid[i, j]:
+                continue
+            if _is_object(blob_colour[i, j]):
+                if best_o < 0 or blob_distance[i, j] < blob_distance[i, best_o]:
+                    best_o = j
+            if _is_yellow(blob_colour[i, j]):
+                if best_y < 0 or blob_distance[i, j] < blob_distance[i, best_y]:
+                    best_y = j
+        if s == HARVESTING:
+            # harvesters in the source go for an object they see (physical objects); with none in
+            # sight they grip where they are (abstract objects), and search when that finds nothing
+            if best_o >= 0:
+                vl, vr = steer_one(blob_bearing[i, best_o], 0.5 * speed, TURN_APPROACH)
+                still = False
+                gripping = blob_distance[i, best_o] <= object_reach
+            elif grip_result[i] == GRIP_NOTHING_IN_REACH:
+                vl, vr = -0.3 * speed, 0.3 * speed
+                still = False
+        if s == WAIT_S:
+            # storers in the interface look for a waiting harvester (a yellow blob), or for the
+            # object it holds (physical objects: an object mark within 0.2 m of a yellow blob)
+            for j in range(nb):
+                if not (blob_valid[i, j] and _is_object(blob_colour[i, j])):
+                    continue
+                if best_offer >= 0 and blob_distance[i, j] >= blob_distance[i, best_offer]:
+                    continue
+                xj = blob_distance[i, j] * math.cos(blob_bearing[i, j])
+                yj = blob_distance[i, j] * math.sin(blob_bearing[i, j])
+                for q in range(nb):
+                    if blob_valid[i, q] and _is_yellow(blob_colour[i, q]):
+                        xq = blob_distance[i, q] * math.cos(blob_bearing[i, q])
+                        yq = blob_distance[i, q] * math.sin(blob_bearing[i, q])
+                        if (xj - xq) ** 2 + (yj - yq) ** 2 < 0.2**2:
+                            best_offer = j
+                            break
+            target, reach = best_y, transfer_reach
+            if best_offer >= 0:
+                target, reach = best_offer, object_reach
+            if target >= 0:
+                vl, vr = steer_one(blob_bearing[i, target], 0.5 * speed, TURN_APPROACH)
+                if blob_distance[i, target] <= reach:
+                    still = True
+                    gripping = True
+            elif white or light_grey:  # out of the interface: back in
+                back = light if white else wrap_one(light + np.pi)
+                vl, vr = steer_one(
+                    goal_with_avoidance_one(back, proximity[i], sensor_dir, proximity_range, 2.0),
+                    0.5 * speed,
+                    TURN_CRUISE,
+                )
+            else:  # nobody in sight: stay in the interface, turning slowly
+                vl, vr = -0.2 * speed, 0.2 * speed
+        grip[i] = gripping
+        left[i] = 0.0 if still else vl
+        right[i] = 0.0 if still else vr
+
+
+@numba.njit(cache=True, nogil=True)
+def _complete(d_hat, last_delay, wait, i, task):
+    """Brutschy 2012, Sect. 3.2.2: d^ <- 0.2 d^ + 0.8 d when a subtask completes."""
+    d_hat[i, task] = 0.2 * d_hat[i, task] + 0.8 * wait[i]
+    last_delay[i] = wait[i]

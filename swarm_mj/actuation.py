@@ -8,7 +8,7 @@ import numpy as np
 
 def clip_speeds(speed: np.ndarray, max_speed: float) -> np.ndarray:
     """Track speeds clipped to [-max_speed, max_speed], m/s."""
-    return np.clip(speed, -max_speed, max_speed)
+    return np.minimum(np.maximum(speed, -max_speed), max_speed)
 
 
 def apply_drift(left: np.ndarray, right: np.ndarray, mu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

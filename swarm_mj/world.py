@@ -62,7 +62,7 @@ class Group:
     grip_result: np.ndarray = field(default=None)  # type: ignore[assignment]
     led_rgb: np.ndarray = field(default=None)  # type: ignore[assignment]
     command: Command | None = None
-    last_senses: dict = field(default_factory=dict)
+    last_obs: Observation | None = None
 
     @property
     def n(self) -> int:
@@ -359,6 +359,7 @@ class World:
             g.controller.reset(None)
             g.drive.apply(d, np.zeros(g.n), np.zeros(g.n), np.zeros(g.n))
             g.command = None
+            g.last_obs = None
         for k in range(self.objects.n):
             a = self.objects.qpos_adr[k]
             d.qpos[a : a + 7] = [*self.objects.home[k], 0.0, 1.0, 0.0, 0.0, 0.0]
@@ -468,7 +469,17 @@ class World:
 
     def senses_now(self) -> dict[str, dict[str, np.ndarray]]:
         """Last observation's sensor readings per group label (for recordings)."""
-        return {g.label: g.last_senses for g in self.groups if g.last_senses}
+        return {
+            g.label: {
+                "proximity": g.last_obs.proximity,
+                "light": g.last_obs.light,
+                "ground": g.last_obs.ground,
+                "camera_distance": np.where(g.last_obs.blobs.valid, g.last_obs.blobs.distance, np.nan),
+                "camera_bearing": np.where(g.last_obs.blobs.valid, g.last_obs.blobs.bearing, np.nan),
+            }
+            for g in self.groups
+            if g.last_obs is not None
+        }
 
     def observe(self, group: Group) -> Observation:
         """What the group's robots sense now."""
@@ -487,13 +498,7 @@ class World:
             ground=s.ground(mine, self.layout),
             blobs=s.camera(mine, shapes, targets, colours, owners),
         )
-        group.last_senses = {
-            "proximity": obs.proximity,
-            "light": obs.light,
-            "ground": obs.ground,
-            "camera_distance": np.where(obs.blobs.valid, obs.blobs.distance, np.nan),
-            "camera_bearing": np.where(obs.blobs.valid, obs.blobs.bearing, np.nan),
-        }
+        group.last_obs = obs
         return obs
 
     def holding(self, robots: np.ndarray) -> np.ndarray:
@@ -561,7 +566,7 @@ class World:
             fresh = rows[(result == GRIP_OK) & was_free]
             if len(fresh):
                 group.resample_mu(fresh)
-        if cmd.leds is not None:
+        if cmd.leds is not None and not np.array_equal(cmd.leds, group.led_rgb):
             group.led_rgb[:] = np.broadcast_to(cmd.leds, (n, 3))
             self.model.geom_rgba[group.led_geoms, :3] = group.led_rgb[:, None, :]
             # the translucent ring glows in the LEDs' colour (what a render shows of the LEDs)
