@@ -24,6 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import mujoco
+import numba
 import numpy as np
 
 from swarm_mj.geometry import Shapes, cast_rings, light_readings, nearest_targets
@@ -43,21 +44,34 @@ class Blobs:
         return self.valid.sum(axis=1)
 
 
-def _rotate(local: np.ndarray, poses: np.ndarray) -> np.ndarray:
-    """Points/vectors (k, 2) in each robot frame -> world (n, k, 2) (without translation)."""
-    c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
-    x, y = local[None, :, 0], local[None, :, 1]
-    return np.stack([c * x - s * y, s * x + c * y], axis=-1)
+_jit = numba.njit(cache=True, nogil=True)
 
 
-def relative_noise(
-    rng: np.random.Generator, values: np.ndarray, level: float, mask: np.ndarray | None = None
-) -> np.ndarray:
-    """values * (1 + U(-level, level)) where ``mask`` (all by default)."""
-    if level <= 0:
-        return values
-    noisy = values * (1.0 + rng.uniform(-level, level, size=values.shape))
-    return noisy if mask is None else np.where(mask, noisy, values)
+@_jit
+def _sensor_points(poses, local):
+    """Points (k, 2) in each robot's frame -> world points (n * k, 2), robot by robot."""
+    n, k = len(poses), len(local)
+    out = np.empty((n * k, 2))
+    for i in range(n):
+        c, s = np.cos(poses[i, 2]), np.sin(poses[i, 2])
+        for j in range(k):
+            out[i * k + j, 0] = poses[i, 0] + c * local[j, 0] - s * local[j, 1]
+            out[i * k + j, 1] = poses[i, 1] + s * local[j, 0] + c * local[j, 1]
+    return out
+
+
+@_jit
+def _noisy(values, draws, lo, hi, nothing, nothing_value):
+    """In place: values * (1 + draws) (draws None: no noise) clipped to [lo, hi]; entries equal
+    to ``nothing`` (a sensor that sees nothing; nan: none) read ``nothing_value`` exactly."""
+    flat = values.reshape(-1)
+    for i in range(len(flat)):
+        if flat[i] == nothing:
+            flat[i] = nothing_value
+            continue
+        v = flat[i] if draws is None else flat[i] * (1.0 + draws.reshape(-1)[i])
+        flat[i] = min(max(v, lo), hi)
+    return values
 
 
 class GroupSenses:
@@ -92,15 +106,17 @@ class GroupSenses:
         self._ir_dir = np.ascontiguousarray(rtype.ir_dir)
         self._ir_height = float(rtype.ir_pos[:, 2].mean())
 
+    def _draws(self, sense: str, shape) -> np.ndarray | None:
+        """U(-a, a) draws of relative noise level a for one sense (None without noise)."""
+        level = self.noise[sense]
+        return self.rng.uniform(-level, level, size=shape) if level > 0 else None
+
     def proximity(self, poses: np.ndarray, shapes: Shapes) -> np.ndarray:
         rt = self.rtype
         dist = cast_rings(
             poses, self.robots, self._ir_xy, self._ir_dir, rt.proximity_range, shapes.circle_args(), shapes.wall_args()
         )
-        seen = np.isfinite(dist)
-        dist = np.where(seen, dist, rt.proximity_range)
-        dist = relative_noise(self.rng, dist, self.noise["proximity"], seen)
-        return np.clip(dist, 0.0, rt.proximity_range)
+        return _noisy(dist, self._draws("proximity", dist.shape), 0.0, rt.proximity_range, np.inf, rt.proximity_range)
 
     def light(self, poses: np.ndarray, shapes: Shapes, lights: np.ndarray, intensity: np.ndarray) -> np.ndarray:
         rt = self.rtype
@@ -116,14 +132,12 @@ class GroupSenses:
             shapes.circle_args(),
             shapes.wall_args(),
         )
-        out = relative_noise(self.rng, out, self.noise["light"])
-        return np.clip(out, 0.0, 1.0)
+        return _noisy(out, self._draws("light", out.shape), 0.0, 1.0, np.nan, np.nan)
 
     def ground(self, poses: np.ndarray, layout) -> np.ndarray:
         rt = self.rtype
-        pts = poses[:, None, :2] + _rotate(rt.ground_pos, poses)
-        grey = layout.grey_at(pts)
-        return np.clip(relative_noise(self.rng, grey, self.noise["ground"]), 0.0, 1.0)
+        grey = layout.grey_at(_sensor_points(poses, rt.ground_pos)).reshape(len(poses), rt.n_ground)
+        return _noisy(grey, self._draws("ground", grey.shape), 0.0, 1.0, np.nan, np.nan)
 
     def camera(
         self,
@@ -145,7 +159,7 @@ class GroupSenses:
         d = dist[valid]  # row by row, nearest first: the order noise is drawn in
         if self.noise["camera_distance_sd"] > 0:
             d = d + self.rng.normal(0.0, self.noise["camera_distance_sd"], size=d.shape)
-        dist[valid] = np.maximum(relative_noise(self.rng, d, self.noise["camera_distance"]), 0.0)
+        dist[valid] = _noisy(d, self._draws("camera_distance", d.shape), 0.0, np.inf, np.nan, np.nan)
         colour = np.where(valid[..., None], target_colour[idx], 0.0)
         return Blobs(dist, bearing, colour, valid)
 
