@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import math
+
 import mujoco
+import numba
 import numpy as np
 
 
@@ -67,9 +70,16 @@ class TrackDrive:
             sv[self.left_geoms, 2] = left[:, None]
             sv[self.right_geoms, 2] = right[:, None]
         else:
-            v = 0.5 * (left + right)
-            w = (right - left) / self.b
-            heading = yaw + 0.5 * w * self.period
-            data.ctrl[self.actuators[:, 0]] = v * np.cos(heading)
-            data.ctrl[self.actuators[:, 1]] = v * np.sin(heading)
-            data.ctrl[self.actuators[:, 2]] = w
+            _servo_targets(data.ctrl, self.actuators, left, right, yaw, self.b, self.period)
+
+
+@numba.njit(cache=True, nogil=True)
+def _servo_targets(ctrl, actuators, left, right, yaw, b, period):
+    """Fast fidelity's joint velocity targets: v along the mid-period heading, and w."""
+    for i in range(len(left)):
+        v = 0.5 * (left[i] + right[i])
+        w = (right[i] - left[i]) / b
+        heading = yaw[i] + 0.5 * w * period
+        ctrl[actuators[i, 0]] = v * math.cos(heading)
+        ctrl[actuators[i, 1]] = v * math.sin(heading)
+        ctrl[actuators[i, 2]] = w

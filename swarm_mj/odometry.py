@@ -6,6 +6,9 @@ clipped speeds, not the speeds applied to the tracks.
 
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
 
 
@@ -21,17 +24,22 @@ def integrate(pose: np.ndarray, left: np.ndarray, right: np.ndarray, b: float, d
     Returns:
         (n, 3) new poses.
     """
-    v = 0.5 * (left + right)
-    w = (right - left) / b
-    yaw = pose[:, 2]
-    dyaw = w * dt
-    small = np.abs(dyaw) < 1e-9
-    safe_w = np.where(small, 1.0, w)
-    # exact arc; straight-line limit where the turn is negligible
-    dx = np.where(small, v * dt * np.cos(yaw + dyaw / 2), v / safe_w * (np.sin(yaw + dyaw) - np.sin(yaw)))
-    dy = np.where(small, v * dt * np.sin(yaw + dyaw / 2), -v / safe_w * (np.cos(yaw + dyaw) - np.cos(yaw)))
+    return _integrate(np.ascontiguousarray(pose, float), np.asarray(left, float), np.asarray(right, float), b, dt)
+
+
+@numba.njit(cache=True, nogil=True)
+def _integrate(pose, left, right, b, dt):
     out = pose.copy()
-    out[:, 0] += dx
-    out[:, 1] += dy
-    out[:, 2] = np.angle(np.exp(1j * (yaw + dyaw)))
+    for i in range(len(pose)):
+        v = 0.5 * (left[i] + right[i])
+        w = (right[i] - left[i]) / b
+        dyaw = w * dt
+        yaw = pose[i, 2]
+        if abs(dyaw) < 1e-9:  # straight-line limit where the turn is negligible
+            out[i, 0] += v * dt * math.cos(yaw + dyaw / 2)
+            out[i, 1] += v * dt * math.sin(yaw + dyaw / 2)
+        else:  # exact arc of radius v / w
+            out[i, 0] += v / w * (math.sin(yaw + dyaw) - math.sin(yaw))
+            out[i, 1] += -v / w * (math.cos(yaw + dyaw) - math.cos(yaw))
+        out[i, 2] = math.atan2(math.sin(yaw + dyaw), math.cos(yaw + dyaw))
     return out

@@ -105,7 +105,7 @@ def test_single_group_never_transfers():
 
 @pytest.mark.slow
 def test_physical_objects_are_harvested_handed_over_and_stored():
-    config = load_config("runs/brutschy2012/physical.toml", ["run.duration=420"])
+    config = load_config("runs/brutschy2012/physical.toml", ["run.duration=600"])
     world = World(config)
     sampler = Sampler(world)
     simulate(world, sampler)
