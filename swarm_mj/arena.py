@@ -187,9 +187,12 @@ def build_arena(layout: ArenaLayout) -> mujoco.MjSpec:
         conaffinity=0,
         group=0,
     )
+    # zones and light bulbs only render: in a body of their own (no joint, nothing colliding), so
+    # the broadphase does not pair every robot with them through the world body
+    decor = wb.add_body(name="decor")
     for i, z in enumerate(layout.zones):
         x0, y0, x1, y1 = z.rect
-        wb.add_geom(
+        decor.add_geom(
             name=f"zone_{z.name}",
             type=mujoco.mjtGeom.mjGEOM_BOX,
             size=[(x1 - x0) / 2, (y1 - y0) / 2, 0.0005],
@@ -233,7 +236,7 @@ def build_arena(layout: ArenaLayout) -> mujoco.MjSpec:
         wb.add_light(
             name=f"light_{i}", pos=list(light.pos), dir=[0, 0, -1], diffuse=[0.1, 0.1, 0.08], specular=[0.0, 0.0, 0.0]
         )
-        wb.add_geom(
+        decor.add_geom(
             name=f"light_{i}_bulb",
             type=mujoco.mjtGeom.mjGEOM_SPHERE,
             size=[0.02],

@@ -7,8 +7,8 @@ model file is their one source.
 Fidelity levels:
     full: a free body on tracks with moving-surface contacts (``geom surfacevel``); a track's
         surface speed is the side's commanded speed.
-    fast: the same MJCF made planar (slide x, slide y, hinge yaw), its track and caster contacts
-        switched off, driven by stiff velocity servos on the three joints: yaw rate
+    fast: the same MJCF made planar (slide x, slide y, hinge yaw), without its track and caster
+        geoms (same mass and inertia), driven by stiff velocity servos on the three joints: yaw rate
         (v_r - v_l)/b, and a world-frame velocity of (v_l + v_r)/2 along the heading at the middle
         of the control period (the exact chord of the arc; no side slip). Sites, collision hull
         and gripper are the same geometry as at full fidelity.
@@ -82,6 +82,8 @@ class RobotType:
         ground_pos: (n_ground, 2) ground sensor positions in the robot frame, m.
         camera_height: height of the omnidirectional camera, m.
         led_height: height of the LED ring, m.
+        inertial: the root body's mass, centre of mass, inertia frame and principal inertia
+            (what the fast model keeps when it drops the floor-contact geoms).
     """
 
     name: str
@@ -103,6 +105,7 @@ class RobotType:
     ground_pos: np.ndarray
     camera_height: float
     led_height: float
+    inertial: tuple[float, tuple[float, ...], tuple[float, ...], tuple[float, ...]]
 
     @property
     def proximity_angles(self) -> np.ndarray:
@@ -170,6 +173,12 @@ def robot_type(name: str) -> RobotType:
         ground_pos=np.array([data.site(s).xpos[:2] for s in ground]).reshape(-1, 2),
         camera_height=float(data.site("omni_camera").xpos[2]),
         led_height=float(data.geom("led_00").xpos[2]) if any(g == "led_00" for g in geoms) else 0.0,
+        inertial=(
+            float(model.body_mass[body.id]),
+            tuple(model.body_ipos[body.id]),
+            tuple(model.body_iquat[body.id]),
+            tuple(model.body_inertia[body.id]),
+        ),
     )
 
 
@@ -192,10 +201,14 @@ def _make_planar(spec: mujoco.MjSpec, rtype: RobotType) -> None:
     body.add_joint(name="x", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0])
     body.add_joint(name="y", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 1, 0])
     body.add_joint(name="yaw", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1])
-    for geom in body.geoms:
-        if geom.conaffinity & 1 and not geom.contype & 2:  # floor-only contacts: tracks, casters
-            geom.contype = 0
-            geom.conaffinity = 0
+    # the floor-contact geoms (tracks, wheels, casters) go; the body keeps its full-fidelity mass
+    # and inertia (fewer geoms: a step of 18 s-bots 27.9 -> 25.8 us)
+    mass, ipos, iquat, inertia = rtype.inertial
+    body.explicitinertial = True
+    body.mass, body.ipos, body.iquat, body.inertia = mass, list(ipos), list(iquat), list(inertia)
+    for geom in list(body.geoms):
+        if geom.conaffinity & 1 and not geom.contype & 2:
+            spec.delete(geom)
     kv_lin = rtype.mass / FAST_SERVO_TAU
     kv_yaw = rtype.yaw_inertia / FAST_SERVO_TAU
     # Joint transmissions: a site transmission in the body frame would cost a site Jacobian

@@ -253,10 +253,12 @@ class World:
             rtype = robot_type(sw.robot)
             names = names_per_group[gi]
             body = np.array([m.body(f"{n}/{rtype.root}").id for n in names], dtype=int)
-            left = np.array([[m.geom(f"{n}/{g}").id for g in rtype.track_geoms[0]] for n in names], dtype=int)
-            right = np.array([[m.geom(f"{n}/{g}").id for g in rtype.track_geoms[1]] for n in names], dtype=int)
+            left = right = np.zeros((len(names), 0), dtype=int)
             acts = np.zeros((len(names), 3), dtype=int)
-            if sw.fidelity == "fast":
+            if sw.fidelity == "full":
+                left = np.array([[m.geom(f"{n}/{g}").id for g in rtype.track_geoms[0]] for n in names], dtype=int)
+                right = np.array([[m.geom(f"{n}/{g}").id for g in rtype.track_geoms[1]] for n in names], dtype=int)
+            else:
                 acts = np.array(
                     [[m.actuator(f"{n}/{a}").id for a in ("drive_x", "drive_y", "drive_yaw")] for n in names],
                     dtype=int,
