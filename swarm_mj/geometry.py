@@ -23,6 +23,9 @@ import numpy as np
 
 #: Smallest grid cell, m: about a robot's diameter plus its proximity range.
 MIN_CELL = 0.25
+#: From this many circles on they are binned; below, testing them all is cheaper (a sight line
+#: across the Pini arena visits ~150 cells, more than its 25 circles).
+GRID_FROM = 64
 
 
 @dataclass
@@ -72,12 +75,14 @@ class Shapes:
 
     @cached_property
     def grid(self) -> ShapeGrid:
-        """The circles binned into cells at least twice the largest radius wide."""
-        rmax = float(self.radii.max()) if len(self.radii) else 0.0
-        cell = max(MIN_CELL, 2.0 * rmax)
+        """The circles binned into cells at least twice the largest radius wide; up to
+        ``GRID_FROM`` circles, one unbounded cell (every query tests every circle once)."""
         c = np.ascontiguousarray(self.centres, float).reshape(-1, 2)
-        lo = c.min(axis=0) - 1e-6 if len(c) else np.zeros(2)
-        span = c.max(axis=0) - lo if len(c) else np.zeros(2)
+        if len(c) < GRID_FROM:
+            return ShapeGrid(np.zeros(2), np.inf, 1, 1, np.array([0, len(c)]), np.arange(len(c)))
+        cell = max(MIN_CELL, 2.0 * float(self.radii.max()))
+        lo = c.min(axis=0) - 1e-6
+        span = c.max(axis=0) - lo
         nx, ny = (int(v) for v in np.floor(span / cell) + 1)
         start, items = _bin(c, lo, cell, nx, ny)
         return ShapeGrid(lo, cell, nx, ny, start, items)
@@ -215,10 +220,21 @@ def cast_rings(poses, ring_owner, sensor_pos, sensor_dir, max_range, circles, wa
     for j in range(k):
         ring = max(ring, math.hypot(sensor_pos[j, 0], sensor_pos[j, 1]))
     reach = max_range + ring + rmax
+    near = np.empty(len(radii), np.int64)  # the circles within reach of the current robot
     for i in range(n):
         x, y, c, s = poses[i, 0], poses[i, 1], math.cos(poses[i, 2]), math.sin(poses[i, 2])
         ix0, ix1 = _cells(x - reach, x + reach, lo[0], cell, nx)
         iy0, iy1 = _cells(y - reach, y + reach, lo[1], cell, ny)
+        count = 0
+        for ix in range(ix0, ix1):
+            for iy in range(iy0, iy1):
+                cid = ix * ny + iy
+                for q in range(start[cid], start[cid + 1]):
+                    m = items[q]
+                    dx, dy = centres[m, 0] - x, centres[m, 1] - y
+                    if owner[m] != ring_owner[i] and dx * dx + dy * dy <= reach * reach:
+                        near[count] = m
+                        count += 1
         for j in range(k):
             ox = x + c * sensor_pos[j, 0] - s * sensor_pos[j, 1]
             oy = y + s * sensor_pos[j, 0] + c * sensor_pos[j, 1]
@@ -228,16 +244,11 @@ def cast_rings(poses, ring_owner, sensor_pos, sensor_dir, max_range, circles, wa
                 out[i, j] = 0.0
                 continue
             best = _ray_walls(ox, oy, ux, uy, seg_a, seg_b)
-            for ix in range(ix0, ix1):
-                for iy in range(iy0, iy1):
-                    cid = ix * ny + iy
-                    for q in range(start[cid], start[cid + 1]):
-                        m = items[q]
-                        if owner[m] == ring_owner[i]:
-                            continue
-                        t = _ray_circle(ox, oy, ux, uy, centres[m, 0], centres[m, 1], radii[m])
-                        if t < best:
-                            best = t
+            for q in range(count):
+                m = near[q]
+                t = _ray_circle(ox, oy, ux, uy, centres[m, 0], centres[m, 1], radii[m])
+                if t < best:
+                    best = t
             out[i, j] = best if best <= max_range else np.inf
     return out
 

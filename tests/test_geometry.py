@@ -52,9 +52,10 @@ def brute_rings(poses, owner, pos, dirs, max_range, shapes):
     return np.where(best <= max_range, best, np.inf)
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_rings_match_brute_force(seed):
-    shapes = crowd(seed)
+@pytest.mark.parametrize("seed, n", [(0, 400), (1, 400), (2, 400), (3, 40)])
+def test_rings_match_brute_force(seed, n):
+    """On the circle grid (400 circles) and without it (40: every circle tested)."""
+    shapes = crowd(seed, n)
     rng = np.random.default_rng(100 + seed)
     robots = np.flatnonzero(shapes.owner >= 0)[:120]
     poses = np.column_stack([shapes.centres[robots], rng.uniform(-np.pi, np.pi, len(robots))])
@@ -63,8 +64,8 @@ def test_rings_match_brute_force(seed):
     pos = 0.06 * dirs
     got = cast_rings(poses, robots, pos, dirs, 0.3, shapes.circle_args(), shapes.wall_args())
     want = brute_rings(poses, robots, pos, dirs, 0.3, shapes)
-    assert shapes.grid.nx * shapes.grid.ny > 1000
-    assert np.isfinite(want).mean() > 0.1  # the crowd is dense enough for many hits
+    assert shapes.grid.nx * shapes.grid.ny > 1000 if n == 400 else shapes.grid.nx * shapes.grid.ny == 1
+    assert np.isfinite(want).mean() > (0.1 if n == 400 else 0.01)  # dense enough for hits
     np.testing.assert_allclose(got, want, atol=1e-12)
 
 
@@ -87,11 +88,11 @@ def brute_hidden(eyes, light, owner, shapes):
     return (hit & ~skip).any(axis=1)
 
 
-@pytest.mark.parametrize("seed", [0, 1])
-def test_long_sight_lines_match_brute_force(seed):
+@pytest.mark.parametrize("seed, n", [(0, 400), (1, 400), (2, 50)])
+def test_long_sight_lines_match_brute_force(seed, n):
     """Light across the whole crowd: a robot reads the light exactly where brute force finds
     no circle (other than itself and objects) between its eye and the light."""
-    shapes = crowd(seed)
+    shapes = crowd(seed, n)
     robots = np.flatnonzero(shapes.owner >= 0)
     poses = np.column_stack([shapes.centres[robots], np.zeros(len(robots))])
     light = np.array([[SIZE / 2, 0.05, 0.4]])
@@ -99,7 +100,7 @@ def test_long_sight_lines_match_brute_force(seed):
     got = light_readings(poses, 0.1, robots, dirs, light, np.ones(1), shapes.circle_args(), shapes.wall_args())
     eyes = np.column_stack([poses[:, :2], np.full(len(robots), 0.1)])
     hidden = brute_hidden(eyes, light[0], robots, shapes)
-    assert 0.2 < hidden.mean() < 0.95  # many lines blocked, many clear: the test can tell
+    assert (0.2 if n == 400 else 0.02) < hidden.mean() < 0.95  # blocked and clear lines: the test can tell
     np.testing.assert_array_equal(got[:, 0] == 0.0, hidden)
 
 
