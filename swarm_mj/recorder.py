@@ -4,8 +4,9 @@
     world/arena/sources/<source>             static geometry, logged once
     world/robots/<robot>                     pose (Transform3D) per sample
     world/robots/<robot>/body                the robot's hull (static size), colour and label = state
+                                             (sent where the state changes)
     world/robots/<robot>/senses/<sense>      readings, with --record-senses
-    world/trails/<robot>                     the last TRAIL_SAMPLES positions, per sample
+    world/trails                             every robot's last TRAIL_SAMPLES positions, per sample
     world/objects                            object positions per sample
     metrics/<name>                           the scenario's metrics, per sample
     events                                   grip, drop, transfer, task switch ... as a text log
@@ -27,6 +28,8 @@ from swarm_mj.world import World
 TIMELINE = "sim_time"
 TRAIL_SAMPLES = 30
 FLUSH_SAMPLES = 200
+#: Samples per send of the trails (one strip per robot and sample): bounds the batch's memory.
+TRAIL_CHUNK = 20
 
 #: Colours of controller states (by state index), RGBA.
 PALETTE = np.array(
@@ -84,6 +87,7 @@ class Recorder:
         self._senses: list[dict[str, np.ndarray]] = []
         self._senses_t: list[float] = []
         self._history: list[np.ndarray] = []  # (N, 2) positions of the last samples sent, for trails
+        self._last_state: np.ndarray | None = None  # (N,) states last sent
         self._log_static()
 
     # --- static ------------------------------------------------------------------------------
@@ -213,9 +217,20 @@ class Recorder:
         H = len(self._history)
         full = np.concatenate([np.asarray(self._history).reshape(H, len(self.names), 2), poses[:, :, :2]])
         # per sample the last TRAIL_SAMPLES positions, the first repeated where fewer exist yet:
-        # equal lengths make one (T, L, 3) array per robot, which Rerun converts 5x faster than lists
+        # equal lengths make one array of strips, which Rerun converts 5x faster than a list
         window = np.clip(H + np.arange(T)[:, None] + np.arange(1 - TRAIL_SAMPLES, 1)[None, :], 0, None)  # (T, L)
-        trail_z = np.full((T, TRAIL_SAMPLES, 1), 0.005)
+        N = len(self.names)
+        for a in range(0, T, TRAIL_CHUNK):  # one strip per robot and sample, robots in order
+            w = window[a : a + TRAIL_CHUNK]
+            strips = np.concatenate([full[w].transpose(0, 2, 1, 3), np.full((len(w), N, TRAIL_SAMPLES, 1), 0.005)], 3)
+            rec.send_columns(
+                "world/trails",
+                indexes=[rr.TimeColumn(TIMELINE, duration=times[a : a + TRAIL_CHUNK])],
+                columns=rr.LineStrips3D.columns(strips=strips.reshape(-1, TRAIL_SAMPLES, 3)).partition([N] * len(w)),
+            )
+        # a robot's colour and label go out where its state changes (and with its first sample)
+        before = states[:1] + 1 if self._last_state is None else self._last_state[None]
+        changed = np.diff(np.concatenate([before, states]), axis=0) != 0  # (T, N)
         for i, name in enumerate(self.names):
             p = poses[:, i]
             trans = np.column_stack([p[:, :2], np.zeros(T)])
@@ -223,16 +238,18 @@ class Recorder:
             rec.send_columns(
                 robot_path(name), indexes=idx, columns=rr.Transform3D.columns(translation=trans, quaternion=quat)
             )
-            st = states[:, i].astype(int)
+            rows = np.flatnonzero(changed[:, i])
+            if len(rows) == 0:
+                continue
+            st = states[rows, i].astype(int)
             group = self._group_of(i)
             labels = [f"{name}: {group.controller.STATES[s] if s < len(group.controller.STATES) else s}" for s in st]
             rec.send_columns(
                 f"{robot_path(name)}/body",
-                indexes=idx,
+                indexes=[rr.TimeColumn(TIMELINE, duration=times[rows])],
                 columns=rr.Cylinders3D.columns(colors=PALETTE[st % len(PALETTE)], labels=labels),
             )
-            trail = np.concatenate([full[window, i], trail_z], axis=2)  # (T, L, 3)
-            rec.send_columns(f"world/trails/{name}", indexes=idx, columns=rr.LineStrips3D.columns(strips=trail))
+        self._last_state = states[-1].copy()
         objs = np.stack(self._objects)  # (T, M, 3)
         if objs.shape[1]:
             rec.send_columns(

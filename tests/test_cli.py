@@ -116,6 +116,16 @@ def test_recording_holds_the_trajectories(recorded):
         np.testing.assert_allclose(xyz[:, :2], mine[["x", "y"]].to_numpy(), atol=1e-5)
         yaw = 2 * np.arctan2(q[:, 2], q[:, 3])
         np.testing.assert_allclose(np.angle(np.exp(1j * (yaw - mine.yaw.to_numpy()))), 0, atol=1e-5)
+    # trails: one strip per robot and sample, in robot order, ending at the robot's position
+    trails = store.reader("sim_time", contents="/world/trails").to_pandas()
+    col = "/world/trails:LineStrips3D:strips"
+    last = trails[trails[col].notna()].iloc[-1]
+    ends = np.array([np.stack(strip)[-1, :2] for strip in last[col]])
+    final = traj[traj.t == traj.t.max()].set_index("robot").loc[robots]
+    assert len(ends) == len(robots)
+    np.testing.assert_allclose(ends, final[["x", "y"]].to_numpy(), atol=1e-5)
+    # every robot's body has a colour (sent with its first sample and where its state changes)
+    assert all(df[f"/world/robots/{name}/body:Cylinders3D:colors"].notna().any() for name in robots)
 
 
 def _read_video(path: Path) -> tuple[list[np.ndarray], dict]:
