@@ -176,17 +176,19 @@ def run(config: Config, opts: RunOptions) -> dict:
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir()
     recorder = video = None
+    # the renderer's and Rerun's imports (0.2-0.4 s, once per process) stay out of the run's wall time,
+    # like every other import
+    if opts.video:
+        from swarm_mj.render import VideoWriter
+    if opts.record:
+        from swarm_mj.recorder import Recorder
     t0 = time.perf_counter()
     try:
         if opts.video:
-            from swarm_mj.render import VideoWriter
-
             video = VideoWriter(
                 world, tmp / "video.mp4", opts.video_fps, opts.video_size, opts.video_window, opts.video_follow
             )
         if opts.record:
-            from swarm_mj.recorder import Recorder
-
             recorder = Recorder(world, tmp / "recording.rrd", senses=opts.record_senses, with_video=opts.video)
         sampler = Sampler(world)
         quiet = opts.quiet or not sys.stderr.isatty()
