@@ -42,11 +42,18 @@ def light_one(light: np.ndarray, sensor_dir: np.ndarray) -> tuple[float, float]:
     return math.atan2(vy, vx), math.hypot(vx, vy)
 
 
+@_jit
+def _light_direction(light, sensor_dir):
+    bearing, strength = np.empty(len(light)), np.empty(len(light))
+    for i in range(len(light)):
+        bearing[i], strength[i] = light_one(light[i], sensor_dir)
+    return bearing, strength
+
+
 def light_direction(obs: Observation, robot: RobotType) -> tuple[np.ndarray, np.ndarray]:
     """Bearing of the light (rad, robot frame) and the strength of the light vector, (n,) each
     (as an s-bot or foot-bot derives the light's direction from its ring)."""
-    v = obs.light @ robot.ir_dir
-    return np.arctan2(v[:, 1], v[:, 0]), np.hypot(v[:, 0], v[:, 1])
+    return _light_direction(obs.light, robot.ir_dir)
 
 
 @_jit

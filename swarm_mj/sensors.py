@@ -168,7 +168,7 @@ def proximity_mujoco(model: mujoco.MjModel, data: mujoco.MjData, sensor_ids: np.
     """The same proximity readings from the MJCF's rangefinder sensors (MuJoCo's own rays).
 
     Evaluates every position sensor of the model once (kinematics, then mj_sensorPos); kept for
-    cross-checking the numpy casts and for the benchmark. ``sensor_ids``: (n, n_ir).
+    cross-checking the compiled casts (swarm_mj.geometry). ``sensor_ids``: (n, n_ir).
     """
     saved = model.opt.disableflags
     model.opt.disableflags = saved & ~int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
