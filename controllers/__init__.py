@@ -15,6 +15,7 @@ def _variant(name: str, mode: str) -> type[Controller]:
         PARAMS = {**InterfaceDelay.PARAMS, "mode": mode}
 
     Variant.__name__ = Variant.__qualname__ = name
+    Variant.__doc__ = f"The interface-delay controller with mode = {mode!r} (a Brutschy 2012 baseline)."
     return Variant
 
 
@@ -26,8 +27,3 @@ REGISTRY: dict[str, type[Controller]] = {
     "random_walk": RandomWalk,
 }
 
-
-def controller_class(name: str) -> type[Controller]:
-    if name not in REGISTRY:
-        raise KeyError(f"unknown controller {name!r}; allowed: {', '.join(sorted(REGISTRY))}")
-    return REGISTRY[name]

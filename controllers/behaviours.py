@@ -12,8 +12,7 @@ import math
 import numba
 import numpy as np
 
-from swarm_mj.control import Observation
-from swarm_mj.robots import RobotType
+from swarm_mj.control import Observation, RobotType
 
 _jit = numba.njit(cache=True, nogil=True)
 

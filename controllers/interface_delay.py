@@ -15,12 +15,15 @@ LED colours (what other robots' cameras see): harvester green, harvester carryin
 storer blue, storer carrying cyan, switching red.
 
 The state machine runs per robot in compiled code (``_step``, numba): one call per group and
-control cycle, as ARGoS runs a controller's ControlStep per robot.
+control cycle, as ARGoS runs a controller's ControlStep per robot. Each robot's memory is one
+record of ``MEMORY`` (``InterfaceDelay.memory``); the kernel reads the sensors from a ``Sensing``,
+the parameters from a ``Params`` and writes the commands into an ``Outputs`` (named tuples).
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -43,7 +46,10 @@ STATES = (
     "switching",
 )
 
-MODES = ("method", "fixed", "single")
+MODE_METHOD, MODE_FIXED, MODE_SINGLE = range(3)
+#: the ``mode`` param's values and their codes in the compiled state machine
+MODE_CODE = {"method": MODE_METHOD, "fixed": MODE_FIXED, "single": MODE_SINGLE}
+MODES = tuple(sorted(MODE_CODE, key=MODE_CODE.get))  # names by code
 
 LED_ORDER = ("harvester", "harvester_carrying", "storer", "storer_carrying", "switching")
 LED = {
@@ -66,6 +72,62 @@ LIGHT_GREY_RANGE = (0.62, 0.87)
 FLOOR_UNKNOWN, FLOOR_WHITE, FLOOR_LIGHT_GREY = -1, 0, 1
 #: Below this strength the light is taken as unseen (hidden by other robots).
 LIGHT_SEEN = 0.01
+
+#: One robot's memory (a record per robot; the controller's state arrays are views of its fields).
+MEMORY = np.dtype(
+    [
+        ("state", np.int16),  # index into STATES
+        ("role", np.int8),  # HARVEST or STORE
+        ("wait", np.float64),  # seconds in the current wait / switch
+        ("d_hat", np.float64, (2,)),  # average interface delay per subtask, s
+        ("last_delay", np.float64),  # the delay of the subtask completed this cycle, else NaN
+        ("last_floor", np.int8),  # FLOOR_* code of the last floor crossed
+        ("light_memory", np.float64),  # last light bearing seen, in the odometry frame
+    ],
+    align=True,
+)
+
+
+class Sensing(NamedTuple):
+    """One control cycle's readings of a group (arrays, a row per robot), for ``_step``."""
+
+    ground: np.ndarray
+    light: np.ndarray
+    proximity: np.ndarray
+    yaw: np.ndarray
+    holding: np.ndarray
+    grip_result: np.ndarray
+    blob_distance: np.ndarray
+    blob_bearing: np.ndarray
+    blob_colour: np.ndarray
+    blob_valid: np.ndarray
+    u: np.ndarray  # the method's uniform draw per robot
+
+
+class Params(NamedTuple):
+    """The robot type's sensor geometry and the controller's parameters, for ``_step``."""
+
+    sensor_dir: np.ndarray
+    proximity_range: float
+    mode: int  # MODE_*
+    dt: float
+    m: float
+    k: float
+    gamma: float
+    switch_cost: float
+    speed: float
+    transfer_reach: float
+    settle_time: float
+    object_reach: float
+
+
+class Outputs(NamedTuple):
+    """The commands ``_step`` writes, (n,) each."""
+
+    left: np.ndarray
+    right: np.ndarray
+    grip: np.ndarray
+    release: np.ndarray
 
 
 @numba.vectorize(["float64(float64, float64, float64, float64, float64, float64)"], cache=True)
@@ -134,13 +196,23 @@ class InterfaceDelay(Controller):
         "object_reach": 0.115,
     }
 
-    def __init__(self, n, robot, params, rng):
-        super().__init__(n, robot, params, rng)
-        if self.params["mode"] not in ("method", "fixed", "single"):
-            raise ValueError(f"controller param mode = {self.params['mode']!r}: allowed method, fixed, single")
-        n_store = self.params["n_store"]
+    REPORTS = {
+        "task": "the subtask each robot works on: 0 harvest, 1 store (Brutschy's g_h, g_s)",
+        "last_delay": "the interface delay of the subtask completed this cycle, s (nan: none completed)",
+    }
+
+    @classmethod
+    def check_params(cls, params, n):
+        full = super().check_params(params, n)
+        if full["mode"] not in MODE_CODE:
+            raise ValueError(f"controller param mode = {full['mode']!r}: allowed {', '.join(MODES)}")
+        n_store = full["n_store"]
         if n_store is not None and not 0 <= int(n_store) <= n:
             raise ValueError(f"controller param n_store = {n_store} must be in [0, {n}]")
+        return full
+
+    def __init__(self, n, robot, params, rng):
+        super().__init__(n, robot, params, rng)
         self.reset(None)
 
     @property
@@ -148,17 +220,24 @@ class InterfaceDelay(Controller):
         """(n,) the subtask each robot works on: 0 harvest, 1 store (Brutschy's g_h, g_s)."""
         return self.role
 
+    def report(self) -> dict[str, np.ndarray]:
+        return {"task": self.role, "last_delay": self.last_delay}
+
     def reset(self, ids=None) -> None:
         n = self.n
         ids = np.arange(n) if ids is None else np.asarray(ids)
-        if not hasattr(self, "role"):
-            self.role = np.zeros(n, dtype=np.int8)
-            self.wait = np.zeros(n)  # seconds in the current wait / switch
-            self.d_hat = np.zeros((n, 2))  # average interface delay per subtask, s
-            self.state = np.zeros(n, dtype=np.int16)
-            self.last_delay = np.full(n, np.nan)
-            self.light_memory = np.zeros(n)  # last light bearing seen, in the odometry frame
-            self.last_floor = np.full(n, FLOOR_UNKNOWN, dtype=np.int8)
+        if not hasattr(self, "memory"):
+            self.memory = np.zeros(n, dtype=MEMORY)  # one record per robot, what _step updates
+            # views of the records' fields: writes through them reach the state machine
+            self.state = self.memory["state"]
+            self.role = self.memory["role"]
+            self.wait = self.memory["wait"]  # seconds in the current wait / switch
+            self.d_hat = self.memory["d_hat"]  # average interface delay per subtask, s
+            self.last_delay = self.memory["last_delay"]
+            self.light_memory = self.memory["light_memory"]  # last light bearing seen, in the odometry frame
+            self.last_floor = self.memory["last_floor"]
+            self.last_delay[:] = np.nan
+            self.last_floor[:] = FLOOR_UNKNOWN
         n_store = n if self.params["n_store"] is None else int(self.params["n_store"])
         roles = np.where(np.arange(n) < n_store, STORE, HARVEST).astype(np.int8)
         self.role[ids] = roles[ids]
@@ -179,16 +258,8 @@ class InterfaceDelay(Controller):
         b = obs.blobs
         # the method's draw for every robot and cycle (used where a robot waits)
         u = self.rng.random(n) if p["mode"] == "method" else np.zeros(n)
-        left, right = np.zeros(n), np.zeros(n)
-        grip, release = np.zeros(n, bool), np.zeros(n, bool)
-        _step(
-            self.state,
-            self.role,
-            self.wait,
-            self.d_hat,
-            self.last_delay,
-            self.last_floor,
-            self.light_memory,
+        out = Outputs(np.zeros(n), np.zeros(n), np.zeros(n, bool), np.zeros(n, bool))
+        sense = Sensing(
             obs.ground,
             obs.light,
             obs.proximity,
@@ -200,9 +271,11 @@ class InterfaceDelay(Controller):
             b.colour,
             b.valid,
             u,
+        )
+        params = Params(
             rt.ir_dir,
             float(rt.proximity_range),
-            MODES.index(p["mode"]),
+            MODE_CODE[p["mode"]],
             float(obs.dt),
             float(p["m"]),
             float(p["k"]),
@@ -212,11 +285,9 @@ class InterfaceDelay(Controller):
             float(p["transfer_reach"]),
             float(p["settle_time"]),
             float(p["object_reach"]),
-            left,
-            right,
-            grip,
-            release,
         )
+        _step(sense, self.memory, params, out)
+        left, right, grip, release = out
         return Command(left=left, right=right, grip=grip, release=release, leds=self._leds(obs.holding))
 
     def _leds(self, holding: np.ndarray) -> np.ndarray:
@@ -248,162 +319,213 @@ def _is_yellow(colour) -> bool:
 
 
 @numba.njit(cache=True, nogil=True)
-def _step(
-    state, role, wait, d_hat, last_delay, last_floor, light_memory,
-    ground, light_readings, proximity, yaw, holding, grip_result,
-    blob_distance, blob_bearing, blob_colour, blob_valid, u,
-    sensor_dir, proximity_range, mode, dt, m, k, gamma, switch_cost,
-    speed, transfer_reach, settle_time, object_reach,
-    left, right, grip, release,
-):  # fmt: skip
+def _step(sense, memory, params, out):
     """One control cycle of every robot: the Fig. 7 transitions, then the actions. Updates the
-    robots' state arrays in place and writes left, right, grip and release."""
-    n, nb = len(state), blob_distance.shape[1]
-    for i in range(n):
-        lo, hi = ground[i].min(), ground[i].max()
-        all_black = hi < BLACK_BELOW
-        # every ground sensor on grey: a border between black and white averages to grey too
-        grey = lo > GREY_RANGE[0] and hi < GREY_RANGE[1]
-        white = lo > WHITE_ABOVE
-        light_grey = lo > LIGHT_GREY_RANGE[0] and hi < LIGHT_GREY_RANGE[1]
-        if white:
-            last_floor[i] = FLOOR_WHITE
-        if light_grey:
-            last_floor[i] = FLOOR_LIGHT_GREY
-        if all_black:
-            last_floor[i] = FLOOR_UNKNOWN
-        # source and nest are both grey: what the robot crossed to get there tells them apart
-        source = grey and last_floor[i] == FLOOR_WHITE
-        nest = grey and last_floor[i] == FLOOR_LIGHT_GREY
-        # a robot that loses sight of the light keeps its last bearing, turned by its odometry
-        light, strength = light_one(light_readings[i], sensor_dir)
-        if strength > LIGHT_SEEN:
-            light_memory[i] = wrap_one(light + yaw[i])
-        else:
-            light = wrap_one(light_memory[i] - yaw[i])
-        held = holding[i]
-        s = state[i]
-        last_delay[i] = np.nan
+    robots' records (``memory``, MEMORY) in place and writes out's left, right, grip and release.
 
-        # transitions ------------------------------------------------------------------------
-        # harvesters
-        if s == TO_SOURCE and source:
-            s = HARVESTING
-        if s == HARVESTING and held:
-            s = TO_INTERFACE_H
-        if s == TO_INTERFACE_H and all_black:
-            s = WAIT_H
-            wait[i] = 0.0
-        if s == WAIT_H and not held:  # a storer took the object: subtask complete
-            _complete(d_hat, last_delay, wait, i, HARVEST)
-            s = TO_SOURCE
-        # storers
-        if s == TO_NEST and nest:
-            s = STORING
-        if s == STORING and not held:
-            s = TO_INTERFACE_S
-        if s == TO_INTERFACE_S and all_black:
-            s = WAIT_S
-            wait[i] = 0.0
-        if s == WAIT_S and held:
-            _complete(d_hat, last_delay, wait, i, STORE)
-            s = TO_NEST
-        # waiting, and switching
-        waiting = s == WAIT_H or s == WAIT_S
-        if waiting:
-            wait[i] += dt
-        switch = False
-        if waiting and mode == 2:  # one group: every arrival at the interface is a task switch
-            switch = True
-        elif waiting and mode == 0:
-            r = role[i]
-            switch = u[i] < _switch_probability(wait[i], d_hat[i, r], d_hat[i, 1 - r], m, k, gamma)
-        if switch:
-            role[i] = 1 - role[i]
-            s = SWITCHING
-            wait[i] = 0.0
-        elif s == SWITCHING:
-            wait[i] += dt
-        if s == SWITCHING and wait[i] >= switch_cost:
-            if role[i] == STORE:
-                s = TO_NEST if held else WAIT_S
-            else:
-                s = WAIT_H if held else TO_SOURCE
-            wait[i] = 0.0
-        state[i] = s
-
-        # actions ----------------------------------------------------------------------------
-        goal = light if (s == TO_INTERFACE_H or s == TO_NEST or s == WAIT_H) else wrap_one(light + np.pi)
-        bearing = goal_with_avoidance_one(goal, proximity[i], sensor_dir, proximity_range, 2.0)
-        vl, vr = steer_one(bearing, speed, TURN_CRUISE)
-        still = s == HARVESTING or s == STORING or s == WAIT_H or s == SWITCHING
-        # harvesters settle one second into the interface, and go back in if pushed out of it
-        if s == WAIT_H and ((all_black and wait[i] < settle_time) or white):
-            still = False
-        gripping = s == HARVESTING
-        release[i] = s == STORING
-        # the nearest object mark, the nearest yellow ring, and the nearest object next to one
-        best_o, best_y, best_offer = -1, -1, -1
-        for j in range(nb):
-            if not blob_valid[i, j]:
-                continue
-            if _is_object(blob_colour[i, j]):
-                if best_o < 0 or blob_distance[i, j] < blob_distance[i, best_o]:
-                    best_o = j
-            if _is_yellow(blob_colour[i, j]):
-                if best_y < 0 or blob_distance[i, j] < blob_distance[i, best_y]:
-                    best_y = j
-        if s == HARVESTING:
-            # harvesters in the source go for an object they see (physical objects); with none in
-            # sight they grip where they are (abstract objects), and search when that finds nothing
-            if best_o >= 0:
-                vl, vr = steer_one(blob_bearing[i, best_o], 0.5 * speed, TURN_APPROACH)
-                still = False
-                gripping = blob_distance[i, best_o] <= object_reach
-            elif grip_result[i] == GRIP_NOTHING_IN_REACH:
-                vl, vr = -0.3 * speed, 0.3 * speed
-                still = False
-        if s == WAIT_S:
-            # storers in the interface look for a waiting harvester (a yellow blob), or for the
-            # object it holds (physical objects: an object mark within 0.2 m of a yellow blob)
-            for j in range(nb):
-                if not (blob_valid[i, j] and _is_object(blob_colour[i, j])):
-                    continue
-                if best_offer >= 0 and blob_distance[i, j] >= blob_distance[i, best_offer]:
-                    continue
-                xj = blob_distance[i, j] * math.cos(blob_bearing[i, j])
-                yj = blob_distance[i, j] * math.sin(blob_bearing[i, j])
-                for q in range(nb):
-                    if blob_valid[i, q] and _is_yellow(blob_colour[i, q]):
-                        xq = blob_distance[i, q] * math.cos(blob_bearing[i, q])
-                        yq = blob_distance[i, q] * math.sin(blob_bearing[i, q])
-                        if (xj - xq) ** 2 + (yj - yq) ** 2 < 0.2**2:
-                            best_offer = j
-                            break
-            target, reach = best_y, transfer_reach
-            if best_offer >= 0:
-                target, reach = best_offer, object_reach
-            if target >= 0:
-                vl, vr = steer_one(blob_bearing[i, target], 0.5 * speed, TURN_APPROACH)
-                if blob_distance[i, target] <= reach:
-                    still = True
-                    gripping = True
-            elif white or light_grey:  # out of the interface: back in
-                back = light if white else wrap_one(light + np.pi)
-                vl, vr = steer_one(
-                    goal_with_avoidance_one(back, proximity[i], sensor_dir, proximity_range, 2.0),
-                    0.5 * speed,
-                    TURN_CRUISE,
-                )
-            else:  # nobody in sight: stay in the interface, turning slowly
-                vl, vr = -0.2 * speed, 0.2 * speed
-        grip[i] = gripping
-        left[i] = 0.0 if still else vl
-        right[i] = 0.0 if still else vr
+    Args:
+        sense: Sensing, the group's readings; memory: (n,) MEMORY records; params: Params;
+        out: Outputs, (n,) arrays.
+    """
+    for i in range(len(memory)):
+        r = memory[i]
+        all_black, white, light_grey, source, nest = _floor(sense.ground[i], r)
+        light = _light(sense.light[i], sense.yaw[i], r, params.sensor_dir)
+        r.last_delay = np.nan
+        _transitions(r, all_black, source, nest, sense.holding[i], sense.u[i], params)
+        _actions(i, r, all_black, white, light_grey, light, sense, params, out)
 
 
 @numba.njit(cache=True, nogil=True)
-def _complete(d_hat, last_delay, wait, i, task):
+def _floor(ground, r):
+    """What one robot's ground sensors show: (all_black, white, light_grey, source, nest). Updates
+    the robot's last floor crossed (``r.last_floor``)."""
+    lo, hi = ground.min(), ground.max()
+    all_black = hi < BLACK_BELOW
+    # every ground sensor on grey: a border between black and white averages to grey too
+    grey = lo > GREY_RANGE[0] and hi < GREY_RANGE[1]
+    white = lo > WHITE_ABOVE
+    light_grey = lo > LIGHT_GREY_RANGE[0] and hi < LIGHT_GREY_RANGE[1]
+    if white:
+        r.last_floor = FLOOR_WHITE
+    if light_grey:
+        r.last_floor = FLOOR_LIGHT_GREY
+    if all_black:
+        r.last_floor = FLOOR_UNKNOWN
+    # source and nest are both grey: what the robot crossed to get there tells them apart
+    source = grey and r.last_floor == FLOOR_WHITE
+    nest = grey and r.last_floor == FLOOR_LIGHT_GREY
+    return all_black, white, light_grey, source, nest
+
+
+@numba.njit(cache=True, nogil=True)
+def _light(readings, yaw, r, sensor_dir):
+    """Bearing of the light (rad, robot frame) from one robot's light readings."""
+    # a robot that loses sight of the light keeps its last bearing, turned by its odometry
+    light, strength = light_one(readings, sensor_dir)
+    if strength > LIGHT_SEEN:
+        r.light_memory = wrap_one(light + yaw)
+    else:
+        light = wrap_one(r.light_memory - yaw)
+    return light
+
+
+@numba.njit(cache=True, nogil=True)
+def _transitions(r, all_black, source, nest, held, u, params):
+    """Fig. 7's transitions of one robot (record ``r``), switching included; ``u`` is its draw."""
+    s = r.state
+    # harvesters
+    if s == TO_SOURCE and source:
+        s = HARVESTING
+    if s == HARVESTING and held:
+        s = TO_INTERFACE_H
+    if s == TO_INTERFACE_H and all_black:
+        s = WAIT_H
+        r.wait = 0.0
+    if s == WAIT_H and not held:  # a storer took the object: subtask complete
+        _complete(r, HARVEST)
+        s = TO_SOURCE
+    # storers
+    if s == TO_NEST and nest:
+        s = STORING
+    if s == STORING and not held:
+        s = TO_INTERFACE_S
+    if s == TO_INTERFACE_S and all_black:
+        s = WAIT_S
+        r.wait = 0.0
+    if s == WAIT_S and held:
+        _complete(r, STORE)
+        s = TO_NEST
+    # waiting, and switching
+    waiting = s == WAIT_H or s == WAIT_S
+    if waiting:
+        r.wait += params.dt
+    switch = False
+    if waiting and params.mode == MODE_SINGLE:  # one group: every arrival at the interface is a task switch
+        switch = True
+    elif waiting and params.mode == MODE_METHOD:
+        t = r.role
+        switch = u < _switch_probability(r.wait, r.d_hat[t], r.d_hat[1 - t], params.m, params.k, params.gamma)
+    if switch:
+        r.role = 1 - r.role
+        s = SWITCHING
+        r.wait = 0.0
+    elif s == SWITCHING:
+        r.wait += params.dt
+    if s == SWITCHING and r.wait >= params.switch_cost:
+        if r.role == STORE:
+            s = TO_NEST if held else WAIT_S
+        else:
+            s = WAIT_H if held else TO_SOURCE
+        r.wait = 0.0
+    r.state = s
+
+
+@numba.njit(cache=True, nogil=True)
+def _complete(r, task):
     """Brutschy 2012, Sect. 3.2.2: d^ <- 0.2 d^ + 0.8 d when a subtask completes."""
-    d_hat[i, task] = 0.2 * d_hat[i, task] + 0.8 * wait[i]
-    last_delay[i] = wait[i]
+    r.d_hat[task] = 0.2 * r.d_hat[task] + 0.8 * r.wait
+    r.last_delay = r.wait
+
+
+@numba.njit(cache=True, nogil=True)
+def _actions(i, r, all_black, white, light_grey, light, sense, params, out):
+    """Robot i's commands in its (new) state: writes out.left/right/grip/release[i]."""
+    s = r.state
+    goal = light if (s == TO_INTERFACE_H or s == TO_NEST or s == WAIT_H) else wrap_one(light + np.pi)
+    bearing = goal_with_avoidance_one(goal, sense.proximity[i], params.sensor_dir, params.proximity_range, 2.0)
+    vl, vr = steer_one(bearing, params.speed, TURN_CRUISE)
+    still = s == HARVESTING or s == STORING or s == WAIT_H or s == SWITCHING
+    # harvesters settle one second into the interface, and go back in if pushed out of it
+    if s == WAIT_H and ((all_black and r.wait < params.settle_time) or white):
+        still = False
+    gripping = s == HARVESTING
+    out.release[i] = s == STORING
+    best_o, best_y = _nearest(i, sense)
+    if s == HARVESTING:
+        vl, vr, still, gripping = _harvest(i, best_o, vl, vr, sense, params)
+    if s == WAIT_S:
+        vl, vr, still = _wait_s(i, best_y, white, light_grey, light, sense, params)
+        gripping = still
+    out.grip[i] = gripping
+    out.left[i] = 0.0 if still else vl
+    out.right[i] = 0.0 if still else vr
+
+
+@numba.njit(cache=True, nogil=True)
+def _nearest(i, sense):
+    """Robot i's nearest object mark and nearest yellow ring (blob indices, -1: none)."""
+    best_o, best_y = -1, -1
+    for j in range(sense.blob_distance.shape[1]):
+        if not sense.blob_valid[i, j]:
+            continue
+        if _is_object(sense.blob_colour[i, j]):
+            if best_o < 0 or sense.blob_distance[i, j] < sense.blob_distance[i, best_o]:
+                best_o = j
+        if _is_yellow(sense.blob_colour[i, j]):
+            if best_y < 0 or sense.blob_distance[i, j] < sense.blob_distance[i, best_y]:
+                best_y = j
+    return best_o, best_y
+
+
+@numba.njit(cache=True, nogil=True)
+def _offer(i, sense):
+    """Robot i's nearest object mark within 0.2 m of a yellow ring (blob index, -1: none)."""
+    best_offer = -1
+    nb = sense.blob_distance.shape[1]
+    for j in range(nb):
+        if not (sense.blob_valid[i, j] and _is_object(sense.blob_colour[i, j])):
+            continue
+        if best_offer >= 0 and sense.blob_distance[i, j] >= sense.blob_distance[i, best_offer]:
+            continue
+        xj = sense.blob_distance[i, j] * math.cos(sense.blob_bearing[i, j])
+        yj = sense.blob_distance[i, j] * math.sin(sense.blob_bearing[i, j])
+        for q in range(nb):
+            if sense.blob_valid[i, q] and _is_yellow(sense.blob_colour[i, q]):
+                xq = sense.blob_distance[i, q] * math.cos(sense.blob_bearing[i, q])
+                yq = sense.blob_distance[i, q] * math.sin(sense.blob_bearing[i, q])
+                if (xj - xq) ** 2 + (yj - yq) ** 2 < 0.2**2:
+                    best_offer = j
+                    break
+    return best_offer
+
+
+@numba.njit(cache=True, nogil=True)
+def _harvest(i, best_o, vl, vr, sense, params):
+    """Robot i harvesting: (left, right, still, gripping)."""
+    # harvesters in the source go for an object they see (physical objects); with none in
+    # sight they grip where they are (abstract objects), and search when that finds nothing
+    still, gripping = True, True
+    if best_o >= 0:
+        vl, vr = steer_one(sense.blob_bearing[i, best_o], 0.5 * params.speed, TURN_APPROACH)
+        still = False
+        gripping = sense.blob_distance[i, best_o] <= params.object_reach
+    elif sense.grip_result[i] == GRIP_NOTHING_IN_REACH:
+        vl, vr = -0.3 * params.speed, 0.3 * params.speed
+        still = False
+    return vl, vr, still, gripping
+
+
+@numba.njit(cache=True, nogil=True)
+def _wait_s(i, best_y, white, light_grey, light, sense, params):
+    """Robot i waiting as a storer: (left, right, close), close: it stops and grips."""
+    # storers in the interface look for a waiting harvester (a yellow blob), or for the
+    # object it holds (physical objects: an object mark within 0.2 m of a yellow blob)
+    best_offer = _offer(i, sense)
+    target, reach = best_y, params.transfer_reach
+    if best_offer >= 0:
+        target, reach = best_offer, params.object_reach
+    close = False
+    if target >= 0:
+        vl, vr = steer_one(sense.blob_bearing[i, target], 0.5 * params.speed, TURN_APPROACH)
+        close = sense.blob_distance[i, target] <= reach
+    elif white or light_grey:  # out of the interface: back in
+        back = light if white else wrap_one(light + np.pi)
+        vl, vr = steer_one(
+            goal_with_avoidance_one(back, sense.proximity[i], params.sensor_dir, params.proximity_range, 2.0),
+            0.5 * params.speed,
+            TURN_CRUISE,
+        )
+    else:  # nobody in sight: stay in the interface, turning slowly
+        vl, vr = -0.2 * params.speed, 0.2 * params.speed
+    return vl, vr, close

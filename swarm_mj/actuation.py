@@ -1,12 +1,23 @@
-"""From commanded track speeds to the physics: clipping, drift, and the two drive models."""
+"""From a controller's commands to the physics: LEDs, odometry, clipping, drift and the drive.
+
+``Actuators`` holds one group's actuator state (the drift mu of each robot, the odometry
+estimate, the LED colours, the last commanded speeds and the gripper's last result) and applies
+one tick's ``Command`` except gripping, which the scenario decides (``Scenario.grip``).
+"""
 
 from __future__ import annotations
 
-import math
-
 import mujoco
-import numba
 import numpy as np
+
+from swarm_mj import odometry
+from swarm_mj.control import GRIP_NONE, Command, RobotType
+from swarm_mj.fidelity import Drive
+
+#: Colour of an LED ring whose LEDs are off (RGBA).
+RING_OFF = np.array([0.9, 0.9, 0.9, 0.3])
+#: Alpha of a lit ring: the translucent ring glows in the LEDs' colour in renders.
+RING_LIT_ALPHA = 0.85
 
 
 def clip_speeds(speed: np.ndarray, max_speed: float) -> np.ndarray:
@@ -36,50 +47,89 @@ def sample_mu(rng: np.random.Generator, sigma: float, n: int) -> np.ndarray:
     return rng.rayleigh(sigma, size=n)
 
 
-class TrackDrive:
-    """Writes a group's applied track speeds into the model once per control tick.
+class Actuators:
+    """One group's actuators.
 
-    Full fidelity: the speed is the surface velocity of each side's track (and wheel) geoms along
-    their axis. Fast fidelity: the planar body's joint servos get the yaw rate w = (v_r - v_l)/b
-    and the velocity v = (v_l + v_r)/2 along the heading the robot will have half-way through
-    the control period, so that over the period it moves along the chord of the kinematic arc.
+    Args:
+        rtype: the group's robot type (speed limit, wheel separation).
+        drive: the fidelity level's drive of the group's robots.
+        led_geoms: (n, n_leds) geom ids of the ring LEDs; ring_geoms: (n,) the translucent rings.
+        drift_sigma: Rayleigh sigma of mu; drift_mu: a fixed mu instead (calibration), or None.
+        rng: the group's drift stream.
+        period: the control period, s (odometry integrates over it).
     """
 
     def __init__(
         self,
-        model: mujoco.MjModel,
-        fidelity: str,
-        wheel_separation: float,
-        left_geoms: np.ndarray,
-        right_geoms: np.ndarray,
-        actuators: np.ndarray,
+        rtype: RobotType,
+        drive: Drive,
+        led_geoms: np.ndarray,
+        ring_geoms: np.ndarray,
+        drift_sigma: float,
+        drift_mu: float | None,
+        rng: np.random.Generator,
         period: float,
     ):
-        self.model = model
-        self.fidelity = fidelity
-        self.b = wheel_separation
-        self.left_geoms = left_geoms  # (n, k) geom ids, full fidelity
-        self.right_geoms = right_geoms
-        self.actuators = actuators  # (n, 3) x, y, yaw servo ids, fast fidelity
+        self.rtype, self.drive = rtype, drive
+        self.led_geoms, self.ring_geoms = led_geoms, ring_geoms
+        self.drift_sigma, self.drift_mu = drift_sigma, drift_mu
+        self.rng = rng
         self.period = period
+        n = len(ring_geoms)
+        self.mu = np.zeros(n)  # (n,) drift mu_noise
+        self.odometry = np.zeros((n, 3))  # (n, 3) x, y (m), yaw (rad): the robot's own estimate
+        self.led_rgb = np.zeros((n, 3))  # (n, 3) ring colour, RGB in [0, 1]; all zero: off
+        self.left = np.zeros(n)  # (n,) commanded (clipped) track speeds of the last tick, m/s
+        self.right = np.zeros(n)
+        self.grip_result = np.full(n, GRIP_NONE, dtype=np.int8)  # the gripper's last outcome
 
-    def apply(self, data: mujoco.MjData, left: np.ndarray, right: np.ndarray, yaw: np.ndarray) -> None:
-        """Applied track speeds (n,) m/s; ``yaw`` (n,) the robots' headings now (fast fidelity)."""
-        if self.fidelity == "full":
-            sv = self.model.geom_surfacevel
-            sv[self.left_geoms, 2] = left[:, None]
-            sv[self.right_geoms, 2] = right[:, None]
+    def reset(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        n = len(self.mu)
+        self.mu = np.zeros(n)
+        self.resample_mu(np.arange(n))
+        self.odometry = np.zeros((n, 3))
+        self.grip_result = np.full(n, GRIP_NONE, dtype=np.int8)
+        self.led_rgb = np.zeros((n, 3))
+        self.left, self.right = np.zeros(n), np.zeros(n)
+        model.geom_rgba[self.led_geoms, :3] = 0.0
+        model.geom_rgba[self.ring_geoms] = RING_OFF
+        self.drive.stop(model, data)
+
+    def resample_mu(self, rows: np.ndarray) -> None:
+        """Pini 2013, Algorithm 1 (lines 8-10): new mu at start and at every grip."""
+        if self.drift_mu is not None:
+            self.mu[rows] = self.drift_mu
         else:
-            _servo_targets(data.ctrl, self.actuators, left, right, yaw, self.b, self.period)
+            self.mu[rows] = sample_mu(self.rng, self.drift_sigma, len(rows))
 
+    def set_leds(self, model: mujoco.MjModel, leds: np.ndarray) -> None:
+        """Colour every robot's ring (leds (n, 3) or (3,) RGB); the model's LED geoms show it."""
+        if np.array_equal(leds, self.led_rgb):
+            return
+        n = len(self.led_rgb)
+        self.led_rgb[:] = np.broadcast_to(leds, (n, 3))
+        model.geom_rgba[self.led_geoms, :3] = self.led_rgb[:, None, :]
+        lit = self.led_rgb.max(axis=1) > 0
+        model.geom_rgba[self.ring_geoms] = np.where(
+            lit[:, None], np.column_stack([self.led_rgb, np.full(n, RING_LIT_ALPHA)]), RING_OFF
+        )
 
-@numba.njit(cache=True, nogil=True)
-def _servo_targets(ctrl, actuators, left, right, yaw, b, period):
-    """Fast fidelity's joint velocity targets: v along the mid-period heading, and w."""
-    for i in range(len(left)):
-        v = 0.5 * (left[i] + right[i])
-        w = (right[i] - left[i]) / b
-        heading = yaw[i] + 0.5 * w * period
-        ctrl[actuators[i, 0]] = v * math.cos(heading)
-        ctrl[actuators[i, 1]] = v * math.sin(heading)
-        ctrl[actuators[i, 2]] = w
+    def apply(self, model: mujoco.MjModel, data: mujoco.MjData, cmd: Command) -> None:
+        """LEDs, odometry reset, then the track speeds: clipped, integrated by odometry as
+        commanded, perturbed by drift, written to the drive."""
+        if cmd.leds is not None:
+            self.set_leds(model, cmd.leds)
+        if cmd.odometry_reset is not None and np.any(cmd.odometry_reset):
+            self.odometry[np.asarray(cmd.odometry_reset, bool)] = 0.0
+        vmax = self.rtype.max_speed
+        self.left = clip_speeds(np.asarray(cmd.left, float), vmax)
+        self.right = clip_speeds(np.asarray(cmd.right, float), vmax)
+        b = self.rtype.wheel_separation
+        self.odometry = odometry.integrate(self.odometry, self.left, self.right, b, self.period)
+        applied_l, applied_r = apply_drift(self.left, self.right, self.mu)
+        self.drive.apply(model, data, applied_l, applied_r)
+
+    @property
+    def moving(self) -> np.ndarray:
+        """(n,) bool: whether the last tick commanded any track speed."""
+        return (np.abs(self.left) + np.abs(self.right)) > 1e-6

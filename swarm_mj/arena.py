@@ -260,6 +260,16 @@ def build_arena(layout: ArenaLayout) -> mujoco.MjSpec:
     return spec
 
 
+def show_zones(model: mujoco.MjModel, layout: ArenaLayout) -> None:
+    """Move and recolour the compiled model's zone geoms to ``layout``'s zones (same names)."""
+    for z in layout.zones:
+        gid = model.geom(f"zone_{z.name}").id
+        x0, y0, x1, y1 = z.rect
+        model.geom_size[gid, :2] = [(x1 - x0) / 2, (y1 - y0) / 2]
+        model.geom_pos[gid, :2] = [(x0 + x1) / 2, (y0 + y1) / 2]
+        model.geom_rgba[gid, :3] = z.grey
+
+
 # --- presets -----------------------------------------------------------------------------------
 
 #: Grey levels of the Brutschy 2012 arena (the paper names colours, not levels: assumed).

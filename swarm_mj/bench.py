@@ -1,9 +1,11 @@
 """``swarm-mj bench``: real-time factors and where the time goes, for the studies' scenes and
 for 18 ... 1000 robots, at both fidelity levels.
 
-Each case runs in a fresh process (so its peak memory is its own): a warm-up, then a timed
-stretch with every phase of the control loop timed (physics, sensors, controllers, actuation,
-scenario) and a recording taken as ``swarm-mj run --record`` would (recording).
+The cases are the scenario files of ``runs/bench/``. Each runs in a fresh process (so its peak
+memory is its own): a warm-up, then the scenario's duration through the same loop as
+``swarm-mj run`` (``runner.simulate``) with every phase of the tick timed (physics, sensors,
+controllers, actuation, scenario) and a recording taken as ``swarm-mj run --record`` would
+(recording).
 """
 
 from __future__ import annotations
@@ -17,14 +19,14 @@ import tempfile
 import time
 from collections import defaultdict
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
+from queue import Empty
 
 import numpy as np
 
-from swarm_mj.config import validate
+from swarm_mj.config import Config, load_config
 
-#: Robots per square metre in the scale cases (20 foot-bots in Pini's 6.7 x 4.5 m arena).
-SCALE_DENSITY = 20 / (6.7 * 4.5)
 TARGETS = {
     ("brutschy-18", "full"): 60,
     ("brutschy-18", "fast"): 300,
@@ -32,55 +34,28 @@ TARGETS = {
     ("pini-20", "fast"): 200,
     ("scale-1000", "fast"): 2,
 }
+#: Warm-up before the timed stretch (caches, first contacts), simulated s.
+WARM_UP = 10.0
+#: ``--quick`` times this fraction of each case's duration.
+QUICK_FRACTION = 0.2
 
 
 @dataclass(frozen=True)
 class Case:
+    """A bench case: a scenario file of ``runs/bench/`` (installed as ``swarm_mj.bench_cases``)."""
+
     name: str
-    robots: int
-    sim_seconds: float
-    quick_seconds: float
+    path: Path
 
-    def scenario(self, fidelity: str) -> dict:
-        if self.name == "brutschy-18":
-            return {
-                "run": {"control_period": 0.2, "sample_period": 5.0},
-                "arena": {"preset": "brutschy2012-asymmetric"},
-                "swarm": [
-                    {
-                        "robot": "sbot",
-                        "count": 18,
-                        "fidelity": fidelity,
-                        "start_zone": "nest",
-                        "controller": "interface_delay",
-                        "sensors": {"noise": "brutschy2012"},
-                        "params": {"speed": 0.09},
-                    }
-                ],
-                "scenario": {"kind": "harvest_store"},
-            }
-        walk = {
-            "robot": "footbot",
-            "fidelity": fidelity,
-            "start_zone": "arena",
-            "controller": "random_walk",
-            "sensors": {"noise": "pini2013"},
-        }
-        run = {"control_period": 0.1, "sample_period": 1.0}  # physics_dt: by fidelity
-        if self.name == "pini-20":
-            return {"run": run, "arena": {"preset": "pini2013"}, "swarm": [{**walk, "count": 20}]}
-        side = float(np.sqrt(self.robots / SCALE_DENSITY))
-        return {
-            "run": run,
-            "arena": {"size": [side, side], "lights": [{"pos": [side / 2, 0.05, 0.4]}]},
-            "swarm": [{**walk, "count": self.robots}],
-        }
+    def config(self, fidelity: str) -> Config:
+        return load_config(self.path, [f"swarm.0.fidelity={fidelity}"])
 
 
-CASES = [Case("brutschy-18", 18, 600.0, 120.0), Case("pini-20", 20, 300.0, 60.0)] + [
-    Case(f"scale-{n}", n, t, q)
-    for n, t, q in ((18, 300.0, 60.0), (100, 120.0, 30.0), (500, 30.0, 10.0), (1000, 20.0, 5.0))
-]
+def cases() -> list[Case]:
+    """The bench cases: the studies' scenes first, then the scale cases by robot count."""
+    folder = Path(str(resources.files("swarm_mj.bench_cases")))
+    found = [Case(p.stem, p) for p in folder.glob("*.toml")]
+    return sorted(found, key=lambda c: (c.name.startswith("scale-"), sum(s.count for s in c.config("full").swarm)))
 
 
 def machine() -> dict:
@@ -97,36 +72,26 @@ def machine() -> dict:
 
 def _measure(case: Case, fidelity: str, quick: bool, queue) -> None:
     from swarm_mj.recorder import Recorder
-    from swarm_mj.runner import Sampler
+    from swarm_mj.runner import Sampler, simulate
     from swarm_mj.world import World
 
-    config = validate(case.scenario(fidelity))
+    config = case.config(fidelity)
     world = World(config)
     run = config.run
-    world.run(min(10.0, case.quick_seconds))  # warm-up: caches, first contacts
-    seconds = case.quick_seconds if quick else case.sim_seconds
-    ticks = round(seconds / run.control_period)
-    per_sample = round(run.sample_period / run.control_period)
-    timing: dict[str, float] = defaultdict(float)
-    world.timing = timing
+    world.run(min(WARM_UP, run.duration))
+    seconds = run.duration * (QUICK_FRACTION if quick else 1.0)
+    world.timer = timer = defaultdict(float)
     steps0 = world.physics_steps
     with tempfile.TemporaryDirectory() as tmp:
-        sampler = Sampler(world)
         recorder = Recorder(world, Path(tmp) / "bench.rrd")
         t0 = time.perf_counter()
-        for k in range(1, ticks + 1):
-            world.tick()
-            if k % per_sample == 0:
-                r0 = time.perf_counter()
-                poses, states, metrics = sampler.sample()
-                recorder.sample(world.time, poses, states, metrics)
-                timing["recording"] += time.perf_counter() - r0
+        simulate(world, Sampler(world), lambda *sample: recorder.sample(world.time, *sample), duration=seconds)
         r0 = time.perf_counter()
         recorder.close()
-        timing["recording"] += time.perf_counter() - r0
+        timer["recording"] += time.perf_counter() - r0
         wall = time.perf_counter() - t0
     steps = world.physics_steps - steps0
-    share = {k: v / wall for k, v in sorted(timing.items())}
+    share = {k: v / wall for k, v in sorted(timer.items())}
     share["other"] = max(0.0, 1.0 - sum(share.values()))
     queue.put(
         {
@@ -136,7 +101,7 @@ def _measure(case: Case, fidelity: str, quick: bool, queue) -> None:
             "sim_seconds": seconds,
             "wall_seconds": wall,
             "real_time_factor": seconds / wall,
-            "us_per_step": timing["physics"] / steps * 1e6,
+            "us_per_step": timer["physics"] / steps * 1e6,
             "physics_dt": run.physics_dt,
             "control_period": run.control_period,
             "share": share,
@@ -147,29 +112,41 @@ def _measure(case: Case, fidelity: str, quick: bool, queue) -> None:
 
 
 def run_bench(
-    cases: list[str] | None = None, quick: bool = False, fidelities=("full", "fast"), progress=print
+    names: list[str] | None = None, quick: bool = False, fidelities=("full", "fast"), progress=print
 ) -> list[dict]:
     """Run the selected cases (all by default), each in its own process; returns the results."""
-    names = [c.name for c in CASES]
-    for name in cases or []:
-        if name not in names:
-            raise ValueError(f"--case {name!r}: no such case; allowed: {', '.join(names)}")
+    known = cases()
+    for name in names or []:
+        if name not in [c.name for c in known]:
+            raise ValueError(f"--case {name!r}: no such case; allowed: {', '.join(c.name for c in known)}")
     ctx = mp.get_context("spawn")
     results = []
     info = machine()
-    for case in CASES:
-        if cases and case.name not in cases:
+    for case in known:
+        if names and case.name not in names:
             continue
         for fidelity in fidelities:
             queue = ctx.Queue()
             proc = ctx.Process(target=_measure, args=(case, fidelity, quick, queue))
             proc.start()
-            result = queue.get()
-            proc.join()
+            result = _result(queue, proc, f"{case.name} ({fidelity})")
             result["machine"] = info
             results.append(result)
             progress(format_row(result))
     return results
+
+
+def _result(queue, proc, what: str) -> dict:
+    """The measurement a case's process sends; RuntimeError if the process dies first."""
+    while True:
+        try:
+            result = queue.get(timeout=1.0)
+        except Empty:
+            if not proc.is_alive():
+                raise RuntimeError(f"bench case {what} failed (exit code {proc.exitcode})") from None
+            continue
+        proc.join()
+        return result
 
 
 HEADER = (

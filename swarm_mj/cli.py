@@ -117,6 +117,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     view = sub.add_parser("view", help="open a recording in the Rerun viewer")
     view.add_argument("recording", type=Path)
+    view.add_argument(
+        "--web", action="store_true", help="serve Rerun's web viewer for the recording and print its URL (no display)"
+    )
+    view.add_argument("--web-port", type=int, default=9090, help="HTTP port of the web viewer (default 9090)")
+    view.add_argument("--grpc-port", type=int, default=9876, help="gRPC port the recording is served on (default 9876)")
     return parser
 
 
@@ -228,16 +233,27 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def cmd_view(args: argparse.Namespace) -> int:
+    """Open a recording in the desktop Rerun viewer, or with ``--web`` serve it to a browser (swarm_mj.viewer)."""
     path = args.recording
     if not path.is_file():
         print(f"swarm-mj view: {path} does not exist", file=sys.stderr)
         return EXIT_USAGE
-    viewer = shutil.which("rerun")
-    command = [viewer or "rerun", str(path)]
-    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")) or viewer is None:
-        print("no display here; on a machine with a screen run:\n  " + " ".join(command))
-        return 0
-    return subprocess.call(command)
+    if not args.web:
+        viewer = shutil.which("rerun")
+        command = [viewer or "rerun", str(path)]
+        if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")) or viewer is None:
+            print("no display here; on a machine with a screen run:\n  " + " ".join(command))
+            print(f"or serve it to a browser: swarm-mj view --web {path}")
+            return 0
+        return subprocess.call(command)
+
+    from swarm_mj.viewer import port_error, serve_web
+
+    error = port_error(args.web_port, args.grpc_port)
+    if error is not None:
+        print(error, file=sys.stderr)
+        return EXIT_USAGE
+    return serve_web(path, args.web_port, args.grpc_port)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -1,22 +1,28 @@
 """Scenario configuration: one TOML file is one complete experiment, validated on load.
 
 Unknown keys are errors (with the nearest valid key suggested); every error names the key, the
-value and what is allowed. ``load_config`` reads a file, applies ``--set`` overrides and
-validates; ``ConfigError`` carries the message a user sees.
+value and what is allowed. Names are resolved here, when the file is read: the robot, the
+fidelity level, the controller and its parameters, the scenario kind and its parameters; the
+world is then built from classes, never from names. ``load_config`` reads a file, applies
+``--set`` overrides and validates; ``ConfigError`` carries the message a user sees.
 """
 
 from __future__ import annotations
 
 import difflib
-import math
 import tomllib
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator, model_validator
 
+import controllers
 from swarm_mj import arena as arena_mod
-from swarm_mj.robots import FIDELITIES, OBJECTS, ROBOTS
+from swarm_mj import scenarios
+from swarm_mj.control import Controller
+from swarm_mj.fidelity import LEVELS, Level, default_physics_dt
+from swarm_mj.robots import OBJECTS, ROBOTS
+from swarm_mj.scenarios.base import Scenario
 
 
 class ConfigError(ValueError):
@@ -31,7 +37,7 @@ class RunConfig(_Strict):
     duration: float = Field(60.0, gt=0, description="simulated seconds")
     seed: int = Field(0, ge=0)
     physics_dt: float | None = Field(
-        None, gt=0, le=0.05, description="physics step, s (default: by fidelity, see default_physics_dt)"
+        None, gt=0, le=0.05, description="physics step, s (default: by fidelity, see fidelity.default_physics_dt)"
     )
     control_period: float = Field(0.1, gt=0, le=10.0, description="controller period, s")
     sample_period: float = Field(1.0, gt=0, description="metrics and trajectory sampling, s")
@@ -58,18 +64,13 @@ class RunConfig(_Strict):
         return round(self.control_period / self.physics_dt)
 
 
-#: Largest default physics step per fidelity, s. Full: tracks on the floor need 10 ms (the
-#: contacts' 20 ms time constant is two steps). Fast: planar bodies touch only each other and
-#: the walls; at 20 ms (the contact time constant one step, see World) two robots meeting
-#: head-on overlap by at most 6 mm, at 50 ms by 14-24 mm (tests/test_contacts.py holds 5 mm at 0.2 m/s).
-MAX_DEFAULT_DT = {"full": 0.01, "fast": 0.02}
-
-
-def default_physics_dt(control_period: float, fidelities: list[str]) -> float:
-    """The largest step that divides the control period and is at most the finest fidelity's
-    ``MAX_DEFAULT_DT``: 0.01 s with any full-fidelity swarm, 0.02 s when all are fast."""
-    limit = min(MAX_DEFAULT_DT[f] for f in fidelities)
-    return control_period / math.ceil(control_period / limit - 1e-9)
+def _known(key: str, name: str, registry: dict, what: str) -> str:
+    """ValueError unless ``name`` is registered: names the key, the nearest name and the others."""
+    if name not in registry:
+        close = difflib.get_close_matches(name, list(registry), n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise ValueError(f"{key} = {name!r} is not {what}{hint}; allowed: {', '.join(sorted(registry))}")
+    return name
 
 
 class ZoneConfig(_Strict):
@@ -193,7 +194,7 @@ class SwarmConfig(_Strict):
     name: str | None = None
     robot: str
     count: int = Field(ge=1, le=5000)
-    fidelity: Literal["full", "fast"] = "full"
+    fidelity: str = "full"
     start_zone: str | None = None
     start_poses: list[tuple[float, float, float]] | None = None
     controller: str = "constant"
@@ -202,12 +203,31 @@ class SwarmConfig(_Strict):
     params: dict[str, Any] = {}
     sensors: SensorConfig = SensorConfig()
 
+    @field_validator("robot")
+    @classmethod
+    def _robot(cls, name: str) -> str:
+        return _known("robot", name, ROBOTS, "a robot")
+
+    @field_validator("fidelity")
+    @classmethod
+    def _fidelity(cls, name: str) -> str:
+        return _known("fidelity", name, LEVELS, "a fidelity level")
+
+    @field_validator("controller")
+    @classmethod
+    def _controller(cls, name: str) -> str:
+        return _known("controller", name, controllers.REGISTRY, "a controller")
+
+    @field_validator("params")
+    @classmethod
+    def _params(cls, params: dict[str, Any], info: ValidationInfo) -> dict[str, Any]:
+        """The controller's own check of its parameters (once its name and the count are valid)."""
+        if "controller" in info.data and "count" in info.data:
+            controllers.REGISTRY[info.data["controller"]].check_params(params, info.data["count"])
+        return params
+
     @model_validator(mode="after")
     def _check(self) -> SwarmConfig:
-        if self.robot not in ROBOTS:
-            close = difflib.get_close_matches(self.robot, ROBOTS, n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise ValueError(f"robot = {self.robot!r} is not a robot{hint}; allowed: {', '.join(sorted(ROBOTS))}")
         if self.start_poses is not None and len(self.start_poses) != self.count:
             raise ValueError(f"start_poses has {len(self.start_poses)} poses for count = {self.count} robots")
         if self.start_poses is not None and self.start_zone is not None:
@@ -218,6 +238,14 @@ class SwarmConfig(_Strict):
     def label(self) -> str:
         return self.name or self.robot
 
+    @property
+    def level(self) -> Level:
+        return LEVELS[self.fidelity]
+
+    @property
+    def controller_class(self) -> type[Controller]:
+        return controllers.REGISTRY[self.controller]
+
 
 class ScenarioConfig(BaseModel):
     """``kind`` names a registered scenario; every other key is that scenario's parameter."""
@@ -225,9 +253,19 @@ class ScenarioConfig(BaseModel):
     model_config = ConfigDict(extra="allow")
     kind: str = "free"
 
+    @model_validator(mode="after")
+    def _check(self) -> ScenarioConfig:
+        _known("kind", self.kind, scenarios.REGISTRY, "a scenario kind")
+        self.scenario_class.check_params(self.params)
+        return self
+
     @property
     def params(self) -> dict[str, Any]:
         return dict(self.model_extra or {})
+
+    @property
+    def scenario_class(self) -> type[Scenario]:
+        return scenarios.REGISTRY[self.kind]
 
 
 class Config(_Strict):
@@ -368,5 +406,4 @@ __all__ = [
     "load_config",
     "validate",
     "apply_override",
-    "FIDELITIES",
 ]

@@ -2,21 +2,98 @@
 the simulator (ARGoS's sensors and actuators, batched).
 
 A controller drives one swarm group. Every array has the robot as first axis. A controller
-never receives world positions, other robots' state or the arena: only the ``Observation``.
+never receives world positions, other robots' state or the arena: only the ``Observation`` and
+its robot type's constants (``RobotType``). What it tells the environment beyond its commands
+are the values it declares in ``REPORTS`` (read by scenarios, e.g. which task a robot works on).
+
+This module imports no implementation module: sensors, actuation and the world import it.
 """
 
 from __future__ import annotations
 
+import difflib
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from swarm_mj.robots import RobotType
-from swarm_mj.sensors import Blobs
-
 #: Result codes of the last gripper request, per robot (``Observation.grip_result``).
 GRIP_NONE, GRIP_OK, GRIP_NOTHING_IN_REACH = 0, 1, -1
+
+
+@dataclass(frozen=True)
+class RobotType:
+    """Constants of one robot type, read from its MJCF (``swarm_mj.robots.robot_type``).
+
+    Attributes:
+        name: registry name ("sbot", "footbot").
+        root: name of the robot's root body in its MJCF.
+        wheel_separation: b, metres (distance between the two sides' contact lines).
+        max_speed: largest track speed, m/s; commands are clipped to +-max_speed.
+        body_radius: radius of the collision hull (the ``chassis`` geom), metres.
+        proximity_range: IR rangefinder range, metres.
+        camera_range: omnidirectional camera range, metres.
+        gripper_reach: largest gap between the gripper and an object it can grip, metres.
+        mass: total mass, kg.
+        yaw_inertia: moment of inertia about the vertical axis through the centre, kg m^2.
+        track_geoms: names of the left and right moving-surface geoms (s-bot: track and wheel).
+        n_proximity: number of IR sensors (sites ``ir_00``...).
+        n_leds: number of ring LEDs (geoms ``led_00``...).
+        height: top of the robot (occludes light and camera sight lines), m.
+        hull: (bottom, top) heights of the collision hull above the floor, m.
+        ir_pos: (n_proximity, 3) IR/light sensor positions in the robot frame, m.
+        ir_dir: (n_proximity, 2) their horizontal viewing directions (unit).
+        ground_pos: (n_ground, 2) ground sensor positions in the robot frame, m.
+        camera_height: height of the omnidirectional camera, m.
+        led_height: height of the LED ring, m.
+        inertial: the root body's mass, centre of mass, inertia frame and principal inertia
+            (what the fast model keeps when it drops the floor-contact geoms).
+    """
+
+    name: str
+    root: str
+    wheel_separation: float
+    max_speed: float
+    body_radius: float
+    proximity_range: float
+    camera_range: float
+    gripper_reach: float
+    mass: float
+    yaw_inertia: float
+    track_geoms: tuple[tuple[str, ...], tuple[str, ...]]
+    n_proximity: int
+    n_leds: int
+    height: float
+    hull: tuple[float, float]
+    ir_pos: np.ndarray
+    ir_dir: np.ndarray
+    ground_pos: np.ndarray
+    camera_height: float
+    led_height: float
+    inertial: tuple[float, tuple[float, ...], tuple[float, ...], tuple[float, ...]]
+
+    @property
+    def proximity_angles(self) -> np.ndarray:
+        """(n_proximity,) bearing of each IR sensor in the robot frame, rad (CCW from forward)."""
+        return np.arctan2(self.ir_dir[:, 1], self.ir_dir[:, 0])
+
+    @property
+    def n_ground(self) -> int:
+        return len(self.ground_pos)
+
+
+@dataclass
+class Blobs:
+    """Camera blobs of n robots, padded to k per robot, nearest first."""
+
+    distance: np.ndarray  # (n, k) m, inf where not valid
+    bearing: np.ndarray  # (n, k) rad, CCW from forward, robot frame
+    colour: np.ndarray  # (n, k, 3) RGB in [0, 1]
+    valid: np.ndarray  # (n, k) bool
+
+    @property
+    def count(self) -> np.ndarray:
+        return self.valid.sum(axis=1)
 
 
 @dataclass
@@ -78,30 +155,47 @@ class Command:
         return cls(left=np.zeros(n), right=np.zeros(n))
 
 
+def check_known_keys(params: dict[str, Any], allowed: dict[str, Any], what: str) -> None:
+    """Raise ValueError naming unknown keys of ``params``, the nearest allowed one and the rest."""
+    unknown = sorted(set(params) - set(allowed))
+    if not unknown:
+        return
+    close = difflib.get_close_matches(unknown[0], list(allowed), n=1)
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    names = ", ".join(sorted(allowed)) or "none"
+    raise ValueError(f"{what}: unknown params {unknown}{hint} (allowed: {names})")
+
+
 class Controller:
     """Base class of batched controllers.
 
-    Subclasses set ``STATES`` (names of the integer states they report, for recordings) and
-    implement ``step``. ``params`` are the scenario's ``[swarm.params]``; unknown keys are errors.
+    Subclasses set ``STATES`` (names of the integer states they report, for recordings),
+    ``PARAMS`` (accepted parameters and their defaults), ``REPORTS`` (the named per-robot
+    values ``report`` returns, with their meaning) and implement ``step``. ``check_params``
+    runs when the scenario file is read, so a bad parameter fails before any run.
 
     Args:
         n: number of robots in the group.
         robot: the group's robot type (its own constants: speeds, wheel separation, ranges).
-        params: the controller's parameters.
+        params: the controller's parameters (already checked by ``check_params``).
         rng: the controller's own random generator (split from the run's seed).
     """
 
     STATES: tuple[str, ...] = ("default",)
     PARAMS: dict[str, Any] = {}
+    REPORTS: dict[str, str] = {}
+
+    @classmethod
+    def check_params(cls, params: dict[str, Any], n: int) -> dict[str, Any]:
+        """The full parameters (defaults filled in) for a group of ``n`` robots; ValueError on
+        an unknown key or a bad value. Subclasses add their value checks."""
+        check_known_keys(params, cls.PARAMS, f"controller {cls.__name__}")
+        return {**cls.PARAMS, **params}
 
     def __init__(self, n: int, robot: RobotType, params: dict[str, Any], rng: np.random.Generator):
-        unknown = set(params) - set(self.PARAMS)
-        if unknown:
-            allowed = ", ".join(sorted(self.PARAMS)) or "none"
-            raise ValueError(f"controller {type(self).__name__}: unknown params {sorted(unknown)} (allowed: {allowed})")
         self.n = n
         self.robot = robot
-        self.params = {**self.PARAMS, **params}
+        self.params = self.check_params(params, n)
         self.rng = rng
         self.state = np.zeros(n, dtype=np.int16)
 
@@ -111,3 +205,7 @@ class Controller:
 
     def step(self, obs: Observation) -> Command:
         raise NotImplementedError
+
+    def report(self) -> dict[str, np.ndarray]:
+        """The values declared in ``REPORTS`` now, each (n,): what scenarios may read."""
+        return {}

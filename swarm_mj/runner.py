@@ -12,6 +12,7 @@ import os
 import shutil
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
@@ -84,9 +85,9 @@ class Sampler:
         self.t.append(w.time)
         self.metrics.append(metrics)
         self.poses.append(poses)
-        self.odometry.append(np.vstack([g.odometry for g in w.groups]))
+        self.odometry.append(np.vstack([g.actuators.odometry for g in w.groups]))
         self.states.append(states)
-        self.carrying.append(np.asarray(w.scenario.carrying(w), bool))
+        self.carrying.append(np.asarray(w.scenario.holding(w), bool))
         return poses, states, metrics
 
     def metrics_frame(self) -> pd.DataFrame:
@@ -120,21 +121,34 @@ class Sampler:
         )
 
 
-def simulate(world: World, sampler: Sampler, on_sample=None, on_tick=None) -> None:
-    """Run ``world`` for its scenario's duration, sampling every sample period (t = 0 included).
+def simulate(
+    world: World,
+    sampler: Sampler,
+    on_sample: Callable[[np.ndarray, np.ndarray, dict[str, float]], None] | None = None,
+    on_tick: Callable[[float], None] | None = None,
+    duration: float | None = None,
+) -> None:
+    """Run ``world`` for ``duration`` simulated seconds (default: the scenario's) from where it
+    is, sampling every sample period, at the start and at the end.
+
+    The one control loop of ``swarm-mj run``, ``sweep`` and ``bench``. With ``world.timer`` set,
+    sampling and ``on_sample`` are timed as the "recording" phase.
 
     Args:
         on_sample: called with (poses, states, metrics) after each sample.
-        on_tick: called with the simulated time after each tick (and once at t = 0).
+        on_tick: called with the simulated time after each tick (and once at the start).
     """
     run_cfg = world.config.run
-    ticks = round(run_cfg.duration / run_cfg.control_period)
+    ticks = round((run_cfg.duration if duration is None else duration) / run_cfg.control_period)
     per_sample = round(run_cfg.sample_period / run_cfg.control_period)
 
     def take_sample() -> None:
+        t0 = time.perf_counter()
         values = sampler.sample()
         if on_sample is not None:
             on_sample(*values)
+        if world.timer is not None:
+            world.timer["recording"] = world.timer.get("recording", 0.0) + time.perf_counter() - t0
 
     take_sample()
     if on_tick is not None:
@@ -176,8 +190,7 @@ def run(config: Config, opts: RunOptions) -> dict:
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir()
     recorder = video = None
-    # the renderer's and Rerun's imports (0.2-0.4 s, once per process) stay out of the run's wall time,
-    # like every other import
+    # the renderer's and Rerun's imports stay out of the run's wall time, like every other import
     if opts.video:
         from swarm_mj.render import VideoWriter
     if opts.record:

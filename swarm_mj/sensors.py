@@ -21,28 +21,12 @@ fidelity robots' small tilts are ignored.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import mujoco
 import numba
 import numpy as np
 
+from swarm_mj.control import Blobs, Observation, RobotType
 from swarm_mj.geometry import Shapes, cast_rings, light_readings, nearest_targets
-
-
-@dataclass
-class Blobs:
-    """Camera blobs of n robots, padded to k per robot (see module docstring)."""
-
-    distance: np.ndarray  # (n, k) m, inf where not valid
-    bearing: np.ndarray  # (n, k) rad
-    colour: np.ndarray  # (n, k, 3)
-    valid: np.ndarray  # (n, k) bool
-
-    @property
-    def count(self) -> np.ndarray:
-        return self.valid.sum(axis=1)
-
 
 _jit = numba.njit(cache=True, nogil=True)
 
@@ -88,7 +72,7 @@ class GroupSenses:
 
     def __init__(
         self,
-        rtype,
+        rtype: RobotType,
         robots: np.ndarray,
         noise: dict[str, float],
         camera_range: float,
@@ -162,6 +146,105 @@ class GroupSenses:
         dist[valid] = _noisy(d, self._draws("camera_distance", d.shape), 0.0, np.inf, np.nan, np.nan)
         colour = np.where(valid[..., None], target_colour[idx], 0.0)
         return Blobs(dist, bearing, colour, valid)
+
+
+class SensorLayer:
+    """The senses of every group of a world: the static geometry they are cast against, and the
+    assembly of each group's ``Observation`` from the world's truth at a control tick.
+
+    Args:
+        layout: the arena (walls and lights; the floor is read from the layout given to
+            ``observe``, which may change during a run).
+        robot_radius, robot_height, led_height: (N,) per robot, m (global robot order).
+        object_radius, object_height: (M,) per object, m; object_colour: (M, 3) their marks.
+    """
+
+    def __init__(
+        self,
+        layout,
+        robot_radius: np.ndarray,
+        robot_height: np.ndarray,
+        led_height: np.ndarray,
+        object_radius: np.ndarray,
+        object_height: np.ndarray,
+        object_colour: np.ndarray,
+    ):
+        self.walls = layout.wall_segments()
+        self.wall_boxes = np.array([w.corners() for w in layout.walls]).reshape(-1, 4, 2)
+        self.bounds = layout.size
+        self.lights = np.array([lt.pos for lt in layout.lights], float).reshape(-1, 3)
+        self.light_intensity = np.array([lt.intensity for lt in layout.lights], float)
+        self.robot_radius, self.robot_height, self.led_height = robot_radius, robot_height, led_height
+        self.object_radius, self.object_height, self.object_colour = object_radius, object_height, object_colour
+
+    def shapes(self, poses: np.ndarray, objects: np.ndarray, holder: np.ndarray) -> Shapes:
+        """What senses are cast against: robots at ``poses`` (N, 3), objects at (M, 3) (an object
+        in a gripper belongs to its ``holder``, whose own senses skip it), and the walls."""
+        return Shapes(
+            centres=np.vstack([poses[:, :2], objects[:, :2]]),
+            radii=np.concatenate([self.robot_radius, self.object_radius]),
+            heights=np.concatenate([self.robot_height, objects[:, 2] + self.object_height]),
+            owner=np.concatenate([np.arange(len(poses)), holder]),
+            seg_a=self.walls[0],
+            seg_b=self.walls[1],
+            seg_height=self.walls[2],
+            bounds=self.bounds,
+            boxes=self.wall_boxes,
+        )
+
+    def camera_targets(
+        self, poses: np.ndarray, objects: np.ndarray, led_rgb: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """What cameras can see: lit LED rings and object marks: positions (T, 3), colours, owners."""
+        lit = np.flatnonzero(led_rgb.max(axis=1) > 0)
+        pos = np.vstack(
+            [
+                np.column_stack([poses[lit, :2], self.led_height[lit]]),
+                np.column_stack([objects[:, :2], objects[:, 2] + self.object_height]),
+            ]
+        )
+        colour = np.vstack([led_rgb[lit], self.object_colour])
+        owner = np.concatenate([lit, np.full(len(objects), -1)])
+        return pos, colour, owner
+
+    def observe(
+        self,
+        senses: GroupSenses,
+        t: float,
+        dt: float,
+        holding: np.ndarray,
+        grip_result: np.ndarray,
+        odometry: np.ndarray,
+        poses: np.ndarray,
+        shapes: Shapes,
+        targets: tuple[np.ndarray, np.ndarray, np.ndarray],
+        layout,
+    ) -> Observation:
+        """One group's readings: ``poses`` (N, 3) of every robot, the group's own ``holding``,
+        ``grip_result`` and ``odometry`` (copied: a controller cannot change the world's)."""
+        mine = poses[senses.robots]
+        return Observation(
+            t=t,
+            dt=dt,
+            holding=holding,
+            grip_result=grip_result.copy(),
+            odometry=odometry.copy(),
+            proximity=senses.proximity(mine, shapes),
+            light=senses.light(mine, shapes, self.lights, self.light_intensity),
+            ground=senses.ground(mine, layout),
+            blobs=senses.camera(mine, shapes, *targets),
+        )
+
+
+def readings(obs: Observation) -> dict[str, np.ndarray]:
+    """An observation's sensor readings by name, as recordings keep them (camera: nan where no blob)."""
+    return {
+        "proximity": obs.proximity,
+        "light": obs.light,
+        "ground": obs.ground,
+        "camera_distance": np.where(obs.blobs.valid, obs.blobs.distance, np.nan),
+        "camera_bearing": np.where(obs.blobs.valid, obs.blobs.bearing, np.nan),
+    }
 
 
 def proximity_mujoco(model: mujoco.MjModel, data: mujoco.MjData, sensor_ids: np.ndarray, cutoff: float) -> np.ndarray:

@@ -218,7 +218,7 @@ def test_overrides(tmp_path):
         (MINIMAL.replace("size = [2.0, 2.0]", 'preset = "pini2031"'), [], "arena.preset = 'pini2031' is not a preset"),
         (MINIMAL.replace('robot = "footbot"', 'robot = "kilobot"'), [], "robot = 'kilobot' is not a robot"),
         (MINIMAL, ["--set", "swarm.0.count=400"], "do not fit"),
-        (MINIMAL, ["--set", "swarm.0.controller=nope"], "unknown controller 'nope'"),
+        (MINIMAL, ["--set", "swarm.0.controller=nope"], "controller = 'nope' is not a controller"),
         (MINIMAL, ["--set", "swarm.3.count=1"], "swarm.3 needs an index below 1"),
     ],
 )

@@ -50,7 +50,7 @@ def test_fixed_mu_curves_left_with_kinematic_radius(robot_fidelity, mu):
     # curves to the left: the centre lies on the robot's left (+y at start)
     assert centre[1] > 1.5
     # odometry, integrating the commanded speeds, reports a straight line along x
-    odo = world.groups[0].odometry[0]
+    odo = world.groups[0].actuators.odometry[0]
     assert odo[0] == pytest.approx(0.1 * 6.5, rel=1e-6)
     assert abs(odo[1]) < 1e-9 and abs(odo[2]) < 1e-9
 
@@ -75,6 +75,6 @@ def test_odometry_reset_and_unaware_of_drift(robot_fidelity):
     robot, fidelity = robot_fidelity
     world = make_world(robot=robot, fidelity=fidelity, poses=[[1.0, 2.5, 0.0]], drift_mu=0.1)
     drive(world, 0.1, 0.1, 2.0)
-    assert world.groups[0].odometry[0, 0] == pytest.approx(0.2)
+    assert world.groups[0].actuators.odometry[0, 0] == pytest.approx(0.2)
     drive(world, 0.0, 0.0, 0.1, odometry_reset=np.array([True]))
-    np.testing.assert_allclose(world.groups[0].odometry[0], 0.0)
+    np.testing.assert_allclose(world.groups[0].actuators.odometry[0], 0.0)

@@ -33,7 +33,7 @@ def test_grip_carry_turn_release(robot_fidelity):
         arena=_arena(robot, 1.0 + jaw + {"footbot": 0.04, "sbot": 0.03}[robot] + 0.015),
     )
     drive(world, 0.0, 0.0, 0.1, grip=np.array([True]))
-    assert world.groups[0].grip_result[0] == GRIP_OK
+    assert world.groups[0].actuators.grip_result[0] == GRIP_OK
     drive(world, 0.0, 0.0, 0.5)
     held_at = _front_gap(world)
     # 2 m straight, then 180 degrees on the spot
@@ -59,11 +59,11 @@ def test_nothing_in_reach(robot_fidelity):
     robot, fidelity = robot_fidelity
     world = make_world(robot=robot, fidelity=fidelity, poses=[[1.0, 2.5, 0.0]], arena=_arena(robot, 1.5))
     drive(world, 0.0, 0.0, 0.1, grip=np.array([True]))
-    assert world.groups[0].grip_result[0] == GRIP_NOTHING_IN_REACH
+    assert world.groups[0].actuators.grip_result[0] == GRIP_NOTHING_IN_REACH
     # behind the robot is not in reach either
     world = make_world(robot=robot, fidelity=fidelity, poses=[[1.0, 2.5, np.pi]], arena=_arena(robot, 1.12))
     drive(world, 0.0, 0.0, 0.1, grip=np.array([True]))
-    assert world.groups[0].grip_result[0] == GRIP_NOTHING_IN_REACH
+    assert world.groups[0].actuators.grip_result[0] == GRIP_NOTHING_IN_REACH
 
 
 @pytest.mark.parametrize(
@@ -84,7 +84,7 @@ def test_hand_over(robot, fidelity):
     drive(world, 0.0, 0.0, 0.5)
     assert list(world.grippers.held) == [0, -1]
     drive(world, 0.0, 0.0, 0.1, grip=np.array([False, True]))
-    assert g.grip_result[1] == GRIP_OK
+    assert g.actuators.grip_result[1] == GRIP_OK
     assert list(world.grippers.held) == [-1, 0]
     assert list(world.grippers.holder) == [1]
     # B backs off with it; A stays
@@ -107,8 +107,8 @@ def test_grip_resamples_drift(robot_fidelity):
         drift_sigma=0.0134,
         arena=_arena(robot, 1.0 + jaw + 0.05),
     )
-    mu0 = world.groups[0].mu.copy()
+    mu0 = world.groups[0].actuators.mu.copy()
     assert mu0[0] > 0
     drive(world, 0.0, 0.0, 0.1, grip=np.array([True]))
-    assert world.groups[0].grip_result[0] == GRIP_OK
-    assert world.groups[0].mu[0] != mu0[0]
+    assert world.groups[0].actuators.grip_result[0] == GRIP_OK
+    assert world.groups[0].actuators.mu[0] != mu0[0]

@@ -3,14 +3,61 @@
 
 from __future__ import annotations
 
+import importlib
+import inspect
+import pkgutil
+
 import numpy as np
 import pytest
 from conftest import scenario
 
 import controllers
-from swarm_mj.config import validate
-from swarm_mj.scenarios import REGISTRY as SCENARIOS
+from swarm_mj import scenarios
+from swarm_mj.config import ConfigError, validate
+from swarm_mj.control import Controller
+from swarm_mj.scenarios.base import Scenario
 from swarm_mj.world import World
+
+
+def _classes_in(package, base: type) -> set[type]:
+    """Every subclass of ``base`` defined in the modules of ``package``."""
+    found = set()
+    for info in pkgutil.iter_modules(package.__path__):
+        module = importlib.import_module(f"{package.__name__}.{info.name}")
+        for _, obj in inspect.getmembers(module, inspect.isclass):
+            if issubclass(obj, base) and obj.__module__ == module.__name__:
+                found.add(obj)
+    return found
+
+
+def test_every_controller_class_is_registered():
+    registered = set(controllers.REGISTRY.values())
+    # a registered variant (e.g. fixed_allocation) counts for the class it specialises
+    covered = registered | {c for r in registered for c in r.__mro__}
+    defined = _classes_in(controllers, Controller)
+    assert defined, "no controller classes found"
+    assert defined <= covered, f"defined but not registered: {sorted(c.__name__ for c in defined - covered)}"
+    for name, cls in controllers.REGISTRY.items():
+        assert cls.__doc__, f"controller {name!r} has no docstring"
+        assert all(isinstance(v, str) and v for v in cls.REPORTS.values()), f"{name}: REPORTS needs meanings"
+
+
+def test_every_scenario_class_is_registered():
+    defined = _classes_in(scenarios, Scenario) | {Scenario}
+    assert defined == set(scenarios.REGISTRY.values())
+
+
+def test_reports_match_declarations():
+    """A controller's report holds exactly the names it declares, one value per robot."""
+    for name in sorted(controllers.REGISTRY):
+        data = scenario(poses=None, count=3, start_zone="arena", size=(2.0, 2.0))
+        data["swarm"][0]["controller"] = name
+        world = World(validate(data))
+        world.run(0.5)
+        report = world.groups[0].controller.report()
+        assert set(report) == set(world.groups[0].controller.REPORTS), name
+        for key, value in report.items():
+            assert np.shape(value) == (3,), (name, key)
 
 
 @pytest.mark.parametrize("name", sorted(controllers.REGISTRY))
@@ -19,23 +66,53 @@ def test_controller_runs_resets_and_repeats(name):
         data = scenario(poses=None, count=3, start_zone="arena", size=(2.0, 2.0))
         data["swarm"][0]["controller"] = name
         world = World(validate(data))
+        start = world.poses().copy()
         world.run(2.0)
-        return world
+        return world, start
 
-    a = run()
-    np.testing.assert_array_equal(a.poses(), run().poses())
+    a, start = run()
+    np.testing.assert_array_equal(a.poses(), run()[0].poses())
     a.reset()
     assert a.ticks == 0 and a.time == 0.0
+    np.testing.assert_allclose(a.poses(), start, atol=1e-9)
 
 
-def test_unknown_controller_param():
+def test_unknown_controller_param_fails_when_read():
     data = scenario(params={"lefty": 0.1})
-    with pytest.raises(ValueError, match=r"unknown params \['lefty'\] \(allowed: left, right\)"):
-        World(validate(data))
+    with pytest.raises(ConfigError, match=r"swarm\.0\.params: .*unknown params \['lefty'\]; did you mean 'left'\?"):
+        validate(data)
 
 
-@pytest.mark.parametrize("kind", sorted(SCENARIOS))
+#: One working set-up per scenario kind: (arena, swarm entry, scenario table, metric keys).
+KIND_SETUPS = {
+    "free": (
+        {"size": [2.0, 2.0]},
+        {"robot": "footbot", "count": 3, "start_zone": "arena", "controller": "random_walk"},
+        {},
+        {"robots_holding", "spread"},
+    ),
+    "harvest_store": (
+        {"preset": "brutschy2012-asymmetric"},
+        {"robot": "sbot", "count": 6, "start_zone": "nest", "controller": "interface_delay", "fidelity": "fast"},
+        {"r_opt": 0.67},
+        {"objects_collected", "n_harvest", "n_store", "allocation_ratio", "switches"},
+    ),
+}
+
+
+def test_every_scenario_kind_has_a_setup():
+    assert set(KIND_SETUPS) == set(scenarios.REGISTRY)
+
+
+@pytest.mark.parametrize("kind", sorted(KIND_SETUPS))
 def test_scenario_kinds_run(kind):
-    data = scenario()
-    data["scenario"] = {"kind": kind}
-    World(validate(data)).run(1.0)
+    arena, swarm, params, keys = KIND_SETUPS[kind]
+    data = {"run": {"control_period": 0.2}, "arena": arena, "swarm": [swarm], "scenario": {"kind": kind, **params}}
+    world = World(validate(data))
+    world.run(20.0)
+    metrics = world.scenario.metrics(world)
+    assert set(metrics) == keys
+    assert all(np.isfinite(v) for v in metrics.values()), metrics
+    assert set(world.scenario.final_metrics(world)) >= keys
+    if kind == "harvest_store":  # every robot reports a task, and storers started in the nest
+        assert metrics["n_harvest"] + metrics["n_store"] == swarm["count"]

@@ -256,8 +256,8 @@ def test_a_controller_cannot_reach_world_state():
         arr[...] = 0
     np.testing.assert_array_equal(world.poses(), before)
     assert world.observe(world.groups[0]).proximity.max() > 0
-    np.testing.assert_array_equal(world.groups[0].odometry, 0.0)  # odometry was zero anyway: copy check
+    np.testing.assert_array_equal(world.groups[0].actuators.odometry, 0.0)  # odometry was zero anyway: copy check
     drive(world, 0.1, 0.1, 1.0)
     obs2 = world.observe(world.groups[0])
     obs2.odometry[...] = 99.0
-    assert world.groups[0].odometry.max() < 1.0
+    assert world.groups[0].actuators.odometry.max() < 1.0

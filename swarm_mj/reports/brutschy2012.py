@@ -92,9 +92,8 @@ def crossover(table: pd.DataFrame) -> tuple[float | None, pd.DataFrame]:
     return None, med
 
 
-def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
-    found = _load(outputs)
-    figures.mkdir(parents=True, exist_ok=True)
+def _section_header(study: Path, figures: Path) -> list[str]:
+    """The title, the date and machine of the report, and the study's REPORT_NOTES.md (if any)."""
     lines = [
         "# Brutschy et al. 2012 in swarm_mj: reproduction report",
         "",
@@ -105,210 +104,257 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
         "The paper used 100 runs per condition; the number of runs here is given for every result.",
         "",
     ]
-    lines += (study / "REPORT_NOTES.md").read_text().splitlines() + [""] if (study / "REPORT_NOTES.md").exists() else []
-    r_opt_ours, p_max_ours = {"symmetric": 0.5, "asymmetric": 0.67}, {}
-    if "table1" in found:
-        t1 = table1(found["table1"][0])
+    notes = study / "REPORT_NOTES.md"
+    return lines + (notes.read_text().splitlines() + [""] if notes.exists() else [])
+
+
+def _section_table1(t1: dict, figures: Path) -> list[str]:
+    """Table 1 (R_opt, P_max18 per arena) and its figure, from the table1 sweep's results (see ``table1``)."""
+    lines = [
+        "## Table 1: optimal fixed allocation (N = 18)",
+        "",
+        "| arena | R_opt ours (1/25/50/75/99 %) | R_opt paper | P_max18 ours | P_max18 paper | runs |",
+        "|---|---|---|---|---|---|",
+    ]
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    for arena, res in sorted(t1.items()):
+        qs = (0.01, 0.25, 0.5, 0.75, 0.99)
+        lines.append(
+            f"| {arena} | {q(res['r_opt_per_seed'], qs)} (median curve: {res['r_opt']:.2f}) | "
+            f"{PAPER['table1'][arena]['r_opt']} | {q(res['p_max_per_seed'], qs, '{:.1f}')} "
+            f"(median curve: {res['p_max']:.1f}) | {PAPER['table1'][arena]['p_max']} | "
+            f"{len(res['curve'])} allocations × {res['seeds']} seeds |"
+        )
+        ax.plot(res["curve"].index / N, res["curve"].to_numpy(), marker="o", label=arena)
+        ax.axvline(ARENA_RATIO[arena], ls=":", color="0.5")
+    ax.set_xlabel("allocation ratio R = N_s / N")
+    ax.set_ylabel("objects collected in 60 min (median)")
+    ax.legend()
+    plots.save(fig, figures / "table1_fixed_allocations.png")
+    return lines + [
+        "",
+        "Acceptance: optimum ratio near the arena ratio (symmetric 0.5 ± 0.1, asymmetric 0.67 ± 0.1): "
+        + ", ".join(
+            f"{a} {t1[a]['r_opt']:.2f} ({'ok' if abs(t1[a]['r_opt'] - ARENA_RATIO[a]) <= 0.1 else 'NOT met'})"
+            for a in sorted(t1)
+        ),
+        "",
+    ]
+
+
+def _section_fig9(table: pd.DataFrame, figures: Path) -> list[str]:
+    """Fig. 9: P against the switching cost, the method against a single group, and the crossover; fig9 sweep."""
+    cross, med = crossover(table)
+    lines = [
+        "## Fig. 9: switching cost, two groups (method) against a single group",
+        "",
+        f"Crossover (median P of the two swarms equal): ours {cross if cross is None else f'{cross:.1f}'} s, "
+        f"paper ≈ {PAPER['fig9_crossover']:.0f} s ({table.seed.nunique()} seeds per point).",
+        "",
+        "| c_s (s) | P method (median) | P single group (median) |",
+        "|---|---|---|",
+    ]
+    for cs, row in med.iterrows():
+        lines.append(f"| {cs:g} | {row.get('interface_delay', np.nan):.1f} | {row.get('single_group', np.nan):.1f} |")
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    for ctrl, label in (("interface_delay", "two groups (method)"), ("single_group", "single group")):
+        g = table[table["swarm.0.controller"] == ctrl].groupby("swarm.0.params.switch_cost").objects_collected
+        ax.fill_between(g.quantile(0.25).index, g.quantile(0.25), g.quantile(0.75), alpha=0.25)
+        ax.plot(g.median().index, g.median(), label=label)
+    ax.set_xlabel("switching cost c_s (s)")
+    ax.set_ylabel("P (objects in 60 min)")
+    ax.legend()
+    plots.save(fig, figures / "fig9_switching_cost.png")
+    at = {c: med.loc[c] for c in (0, 30) if c in med.index}
+    if at:
         lines += [
-            "## Table 1: optimal fixed allocation (N = 18)",
             "",
-            "| arena | R_opt ours (1/25/50/75/99 %) | R_opt paper | P_max18 ours | P_max18 paper | runs |",
-            "|---|---|---|---|---|---|",
-        ]
-        fig, ax = plt.subplots(figsize=(6, 3.5))
-        for arena, res in sorted(t1.items()):
-            r_opt_ours[arena], p_max_ours[arena] = res["r_opt"], res["p_max"]
-            qs = (0.01, 0.25, 0.5, 0.75, 0.99)
-            lines.append(
-                f"| {arena} | {q(res['r_opt_per_seed'], qs)} (median curve: {res['r_opt']:.2f}) | "
-                f"{PAPER['table1'][arena]['r_opt']} | {q(res['p_max_per_seed'], qs, '{:.1f}')} "
-                f"(median curve: {res['p_max']:.1f}) | {PAPER['table1'][arena]['p_max']} | "
-                f"{len(res['curve'])} allocations × {res['seeds']} seeds |"
-            )
-            ax.plot(res["curve"].index / N, res["curve"].to_numpy(), marker="o", label=arena)
-            ax.axvline(ARENA_RATIO[arena], ls=":", color="0.5")
-        ax.set_xlabel("allocation ratio R = N_s / N")
-        ax.set_ylabel("objects collected in 60 min (median)")
-        ax.legend()
-        plots.save(fig, figures / "table1_fixed_allocations.png")
-        lines += [
-            "",
-            "Acceptance: optimum ratio near the arena ratio (symmetric 0.5 ± 0.1, asymmetric 0.67 ± 0.1): "
-            + ", ".join(
-                f"{a} {r_opt_ours[a]:.2f} ({'ok' if abs(r_opt_ours[a] - ARENA_RATIO[a]) <= 0.1 else 'NOT met'})"
-                for a in sorted(t1)
+            "Acceptance: "
+            + "; ".join(
+                f"c_s = {c}: method {r['interface_delay']:.0f} vs single {r['single_group']:.0f} "
+                f"({'method wins' if r['interface_delay'] > r['single_group'] else 'single group wins'})"
+                for c, r in at.items()
             ),
             "",
         ]
-    p_max = p_max_ours.get("asymmetric")
-    if "fig9" in found:
-        cross, med = crossover(found["fig9"][0])
-        runs = found["fig9"][0].seed.nunique()
-        lines += [
-            "## Fig. 9: switching cost, two groups (method) against a single group",
-            "",
-            f"Crossover (median P of the two swarms equal): ours {cross if cross is None else f'{cross:.1f}'} s, "
-            f"paper ≈ {PAPER['fig9_crossover']:.0f} s ({runs} seeds per point).",
-            "",
-            "| c_s (s) | P method (median) | P single group (median) |",
-            "|---|---|---|",
-        ]
-        for cs, row in med.iterrows():
-            lines.append(
-                f"| {cs:g} | {row.get('interface_delay', np.nan):.1f} | {row.get('single_group', np.nan):.1f} |"
-            )
-        fig, ax = plt.subplots(figsize=(6, 3.5))
-        for ctrl, label in (("interface_delay", "two groups (method)"), ("single_group", "single group")):
-            sub = found["fig9"][0][found["fig9"][0]["swarm.0.controller"] == ctrl]
-            g = sub.groupby("swarm.0.params.switch_cost").objects_collected
-            ax.fill_between(g.quantile(0.25).index, g.quantile(0.25), g.quantile(0.75), alpha=0.25)
-            ax.plot(g.median().index, g.median(), label=label)
-        ax.set_xlabel("switching cost c_s (s)")
-        ax.set_ylabel("P (objects in 60 min)")
+    return lines
+
+
+def _section_fig11(
+    table: pd.DataFrame, series: dict[str, pd.DataFrame], figures: Path, r_opt: float, p_max: float | None
+) -> list[str]:
+    """Fig. 11: P/P_max18, MAE and S_tot for m ∈ {0, 8, 50} and their curves over time; fig11 sweep
+    (r_opt, p_max: the asymmetric arena's R_opt and P_max18 from Table 1)."""
+    lines = [
+        "## Fig. 11: shift m ∈ {0, 8, 50}, k = 1, asymmetric arena",
+        "",
+        f"P/P_max18 uses our P_max18 = {p_max if p_max is None else f'{p_max:.1f}'}; MAE (Eq. 6) against our "
+        f"R_opt = {r_opt:.2f} (and against the paper's 0.67).",
+        "",
+        "| m | P/P_max18 ours | paper | MAE ours (our R_opt) | MAE ours (0.67) | paper | S_tot ours | runs |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))
+    for m, runs in table.groupby("swarm.0.params.m"):
+        mae_ours = [mean_absolute_error(series[r].allocation_ratio, r_opt) for r in runs.run_id]
+        p_rel = runs.objects_collected / p_max if p_max else runs.objects_collected * np.nan
+        ref = PAPER["fig11"].get(int(m), {})
+        lines.append(
+            f"| {m:g} | {q(p_rel)} | {ref.get('p_rel', '–')} | {q(mae_ours, fmt='{:.3f}')} | "
+            f"{q(runs.mae, fmt='{:.3f}')} | {ref.get('mae', '–')} | {q(runs.switches_total, fmt='{:.0f}')} | "
+            f"{len(runs)} |"
+        )
+        s = [series[r] for r in runs.run_id]
+        plots.quantile_band(
+            axes[0],
+            s,
+            "objects_collected",
+            label=f"m = {m:g}",
+            colour=f"C{len(axes[0].lines)}",
+            scale=1 / p_max if p_max else 1.0,
+        )
+        plots.quantile_band(axes[1], s, "allocation_ratio", label=f"m = {m:g}", colour=f"C{len(axes[1].lines)}")
+    axes[0].set_ylabel("P / P_max18" if p_max else "P")
+    axes[1].set_ylabel("R = N_s / N")
+    axes[1].axhline(r_opt, ls=":", color="0.3")
+    for ax in axes:
         ax.legend()
-        plots.save(fig, figures / "fig9_switching_cost.png")
-        at = {c: med.loc[c] for c in (0, 30) if c in med.index}
-        if at:
-            lines += [
-                "",
-                "Acceptance: "
-                + "; ".join(
-                    f"c_s = {c}: method {r['interface_delay']:.0f} vs single {r['single_group']:.0f} "
-                    f"({'method wins' if r['interface_delay'] > r['single_group'] else 'single group wins'})"
-                    for c, r in at.items()
-                ),
-                "",
-            ]
+    plots.save(fig, figures / "fig11_shift.png")
+    return lines + [""]
+
+
+def _section_fig10(table: pd.DataFrame, figures: Path) -> list[str]:
+    """Fig. 10: the lowest median MAE per arena over m × k, and the heat maps; fig10 sweep."""
+    lines = [
+        "## Fig. 10: m × k",
+        "",
+        f"Heat maps of the median MAE, S_tot and P/P_max18 ({table.seed.nunique()} seeds per cell): "
+        "`fig10_<arena>_<metric>.png`.",
+        "",
+    ]
+    for case, sub in table.groupby("name"):
+        med = sub.groupby(["swarm.0.params.m", "swarm.0.params.k"])[["mae", "switches_total", "objects_collected"]]
+        med = med.median().reset_index()
+        for col, label in (("mae", "MAE"), ("switches_total", "S_tot"), ("objects_collected", "P")):
+            fig, ax = plt.subplots(figsize=(6, 4))
+            plots.heat_map(
+                ax, med, "swarm.0.params.k", "swarm.0.params.m", col, fmt="{:.2f}" if col == "mae" else "{:.0f}"
+            )
+            ax.set_title(f"{case}: median {label}")
+            plots.save(fig, figures / f"fig10_{case}_{col}.png")
+        best = med.loc[med.mae.idxmin()]
+        lines.append(
+            f"- {case}: lowest median MAE {best.mae:.3f} at m = {best['swarm.0.params.m']:g}, "
+            f"k = {best['swarm.0.params.k']:g} (paper: low MAE for m ∈ [5, 15] and small k)."
+        )
+    return lines + [""]
+
+
+def _section_fig12(table: pd.DataFrame, figures: Path) -> list[str]:
+    """Fig. 12: median P against the swarm size N, table and figure; fig12 sweep."""
+    med = table.groupby("swarm.0.count").objects_collected.median()
+    lines = ["## Fig. 12: swarm size", "", "| N | P (median) | runs |", "|---|---|---|"]
+    lines += [f"| {n} | {p:.1f} | {int((table['swarm.0.count'] == n).sum())} |" for n, p in med.items()]
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    ax.plot(med.index, med.to_numpy(), marker="o")
+    ax.set_xlabel("N")
+    ax.set_ylabel("P (median)")
+    plots.save(fig, figures / "fig12_swarm_size.png")
+    return lines + [""]
+
+
+def _section_fig13(
+    table: pd.DataFrame, series: dict[str, pd.DataFrame], figures: Path, r_opt: float, p_max: float | None
+) -> list[str]:
+    """Fig. 13: R and MAE before and after the interface moves, P/P_max18, and the curves; fig13 sweep
+    (r_opt, p_max: the asymmetric arena's R_opt and P_max18 from Table 1)."""
+    s = [series[r] for r in table.run_id]
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))
+    plots.quantile_band(axes[0], s, "objects_collected", scale=1 / p_max if p_max else 1.0)
+    plots.quantile_band(axes[1], s, "allocation_ratio")
+    for ax in axes:
+        ax.axvline(30, ls=":", color="0.3")
+    axes[1].axhline(0.5, ls=":", color="0.5")
+    axes[1].axhline(r_opt, ls=":", color="0.3")
+    plots.save(fig, figures / "fig13_adaptivity.png")
+    before, after = table.allocation_ratio_before_move, table.allocation_ratio_final
+    moved = np.mean(after > before)
+    p_rel = table.objects_collected / p_max if p_max else table.objects_collected * np.nan
+    return [
+        "## Fig. 13: adaptivity (the interface moves at 30 min)",
+        "",
+        f"R just before the move {q(before)}, at 60 min {q(after)}; R rose in {moved:.0%} of {len(table)} runs "
+        f"(new arena ratio 0.67). MAE before / after: {q(table.mae_before, fmt='{:.3f}')} / "
+        f"{q(table.mae_after, fmt='{:.3f}')}. P/P_max18 {q(p_rel)} (paper {PAPER['fig13_p_rel']}).",
+        "",
+    ]
+
+
+def _section_real_robots(table: pd.DataFrame) -> list[str]:
+    """Sect. 6: objects, final allocation and switches of the simulated real-robot run; real_robots sweep."""
+    row = table.iloc[0]
+    return [
+        "## Sect. 6: the real-robot set-up, simulated",
+        "",
+        f"4 s-bots, 90 min: {row.objects_collected:.0f} objects, final allocation "
+        f"{row.allocation_ratio_final * 4:.0f} storers / {4 - row.allocation_ratio_final * 4:.0f} harvesters, "
+        f"{row.switches_total:.0f} switches. Paper: {PAPER['real']}.",
+        "",
+    ]
+
+
+def _section_fidelity_check(table: pd.DataFrame) -> list[str]:
+    """Median P, final R and MAE at full against fast fidelity, with the criteria; fidelity_check sweep."""
+    med = table.groupby("swarm.0.fidelity")[["objects_collected", "allocation_ratio_final", "mae"]].median()
+    runs = table.groupby("swarm.0.fidelity").size()
+    lines = [
+        "## Full against fast fidelity (the method, asymmetric arena)",
+        "",
+        "| fidelity | P (median) | final R (median) | MAE (median) | runs |",
+        "|---|---|---|---|---|",
+    ]
+    lines += [
+        f"| {f} | {r.objects_collected:.1f} | {r.allocation_ratio_final:.2f} | {r.mae:.3f} | {runs[f]} |"
+        for f, r in med.iterrows()
+    ]
+    if {"full", "fast"} <= set(med.index):
+        dp = abs(med.loc["full", "objects_collected"] / med.loc["fast", "objects_collected"] - 1)
+        dr = abs(med.loc["full", "allocation_ratio_final"] - med.loc["fast", "allocation_ratio_final"])
+        lines += [
+            "",
+            f"Median P differs by {dp:.1%} (criterion 10 %: {'met' if dp <= 0.1 else 'NOT met'}), "
+            f"median final R by {dr:.3f} (criterion 0.05: {'met' if dr <= 0.05 else 'NOT met'}).",
+            "",
+        ]
+    return lines
+
+
+def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
+    """Write ``study``/REPORT.md from the sweep outputs (any subset) and the figures into ``figures``."""
+    found = _load(outputs)
+    figures.mkdir(parents=True, exist_ok=True)
+    lines = _section_header(study, figures)
+    # The asymmetric arena's R_opt and P_max18, which Figs. 11 and 13 use: ours from Table 1 where it was run,
+    # else the arena ratio and none.
+    r_opt, p_max = ARENA_RATIO["asymmetric"], None
+    if "table1" in found:
+        t1 = table1(found["table1"][0])
+        lines += _section_table1(t1, figures)
+        r_opt, p_max = t1.get("asymmetric", {}).get("r_opt", r_opt), t1.get("asymmetric", {}).get("p_max")
+    if "fig9" in found:
+        lines += _section_fig9(found["fig9"][0], figures)
     if "fig11" in found:
-        table, series, _ = found["fig11"]
-        lines += [
-            "## Fig. 11: shift m ∈ {0, 8, 50}, k = 1, asymmetric arena",
-            "",
-            f"P/P_max18 uses our P_max18 = {p_max if p_max is None else f'{p_max:.1f}'}; MAE (Eq. 6) against our "
-            f"R_opt = {r_opt_ours['asymmetric']:.2f} (and against the paper's 0.67).",
-            "",
-            "| m | P/P_max18 ours | paper | MAE ours (our R_opt) | MAE ours (0.67) | paper | S_tot ours | runs |",
-            "|---|---|---|---|---|---|---|---|",
-        ]
-        fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))
-        for m, runs in table.groupby("swarm.0.params.m"):
-            mae_ours = [mean_absolute_error(series[r].allocation_ratio, r_opt_ours["asymmetric"]) for r in runs.run_id]
-            p_rel = runs.objects_collected / p_max if p_max else runs.objects_collected * np.nan
-            ref = PAPER["fig11"].get(int(m), {})
-            lines.append(
-                f"| {m:g} | {q(p_rel)} | {ref.get('p_rel', '–')} | {q(mae_ours, fmt='{:.3f}')} | "
-                f"{q(runs.mae, fmt='{:.3f}')} | {ref.get('mae', '–')} | {q(runs.switches_total, fmt='{:.0f}')} | "
-                f"{len(runs)} |"
-            )
-            s = [series[r] for r in runs.run_id]
-            plots.quantile_band(
-                axes[0],
-                s,
-                "objects_collected",
-                label=f"m = {m:g}",
-                colour=f"C{len(axes[0].lines)}",
-                scale=1 / p_max if p_max else 1.0,
-            )
-            plots.quantile_band(axes[1], s, "allocation_ratio", label=f"m = {m:g}", colour=f"C{len(axes[1].lines)}")
-        axes[0].set_ylabel("P / P_max18" if p_max else "P")
-        axes[1].set_ylabel("R = N_s / N")
-        axes[1].axhline(r_opt_ours["asymmetric"], ls=":", color="0.3")
-        for ax in axes:
-            ax.legend()
-        plots.save(fig, figures / "fig11_shift.png")
-        lines.append("")
+        lines += _section_fig11(*found["fig11"][:2], figures, r_opt, p_max)
     if "fig10" in found:
-        table, _, _ = found["fig10"]
-        runs = table.seed.nunique()
-        lines += [
-            "## Fig. 10: m × k",
-            "",
-            f"Heat maps of the median MAE, S_tot and P/P_max18 ({runs} seeds per cell): `fig10_<arena>_<metric>.png`.",
-            "",
-        ]
-        for case, sub in table.groupby("name"):
-            med = sub.groupby(["swarm.0.params.m", "swarm.0.params.k"])[["mae", "switches_total", "objects_collected"]]
-            med = med.median().reset_index()
-            for col, label in (("mae", "MAE"), ("switches_total", "S_tot"), ("objects_collected", "P")):
-                fig, ax = plt.subplots(figsize=(6, 4))
-                plots.heat_map(
-                    ax, med, "swarm.0.params.k", "swarm.0.params.m", col, fmt="{:.2f}" if col == "mae" else "{:.0f}"
-                )
-                ax.set_title(f"{case}: median {label}")
-                plots.save(fig, figures / f"fig10_{case}_{col}.png")
-            best = med.loc[med.mae.idxmin()]
-            lines.append(
-                f"- {case}: lowest median MAE {best.mae:.3f} at m = {best['swarm.0.params.m']:g}, "
-                f"k = {best['swarm.0.params.k']:g} (paper: low MAE for m ∈ [5, 15] and small k)."
-            )
-        lines.append("")
+        lines += _section_fig10(found["fig10"][0], figures)
     if "fig12" in found:
-        table, _, _ = found["fig12"]
-        med = table.groupby("swarm.0.count").objects_collected.median()
-        lines += ["## Fig. 12: swarm size", "", "| N | P (median) | runs |", "|---|---|---|"]
-        lines += [f"| {n} | {p:.1f} | {int((table['swarm.0.count'] == n).sum())} |" for n, p in med.items()]
-        fig, ax = plt.subplots(figsize=(6, 3.5))
-        ax.plot(med.index, med.to_numpy(), marker="o")
-        ax.set_xlabel("N")
-        ax.set_ylabel("P (median)")
-        plots.save(fig, figures / "fig12_swarm_size.png")
-        lines.append("")
+        lines += _section_fig12(found["fig12"][0], figures)
     if "fig13" in found:
-        table, series, _ = found["fig13"]
-        s = [series[r] for r in table.run_id]
-        fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))
-        plots.quantile_band(axes[0], s, "objects_collected", scale=1 / p_max if p_max else 1.0)
-        plots.quantile_band(axes[1], s, "allocation_ratio")
-        for ax in axes:
-            ax.axvline(30, ls=":", color="0.3")
-        axes[1].axhline(0.5, ls=":", color="0.5")
-        axes[1].axhline(r_opt_ours["asymmetric"], ls=":", color="0.3")
-        plots.save(fig, figures / "fig13_adaptivity.png")
-        before, after = table.allocation_ratio_before_move, table.allocation_ratio_final
-        moved = np.mean(after > before)
-        p_rel = table.objects_collected / p_max if p_max else table.objects_collected * np.nan
-        lines += [
-            "## Fig. 13: adaptivity (the interface moves at 30 min)",
-            "",
-            f"R just before the move {q(before)}, at 60 min {q(after)}; R rose in {moved:.0%} of {len(table)} runs "
-            f"(new arena ratio 0.67). MAE before / after: {q(table.mae_before, fmt='{:.3f}')} / "
-            f"{q(table.mae_after, fmt='{:.3f}')}. P/P_max18 {q(p_rel)} (paper {PAPER['fig13_p_rel']}).",
-            "",
-        ]
+        lines += _section_fig13(*found["fig13"][:2], figures, r_opt, p_max)
     if "real_robots" in found:
-        table, series, _ = found["real_robots"]
-        row = table.iloc[0]
-        lines += [
-            "## Sect. 6: the real-robot set-up, simulated",
-            "",
-            f"4 s-bots, 90 min: {row.objects_collected:.0f} objects, final allocation "
-            f"{row.allocation_ratio_final * 4:.0f} storers / {4 - row.allocation_ratio_final * 4:.0f} harvesters, "
-            f"{row.switches_total:.0f} switches. Paper: {PAPER['real']}.",
-            "",
-        ]
+        lines += _section_real_robots(found["real_robots"][0])
     if "fidelity_check" in found:
-        table, _, _ = found["fidelity_check"]
-        med = table.groupby("swarm.0.fidelity")[["objects_collected", "allocation_ratio_final", "mae"]].median()
-        runs = table.groupby("swarm.0.fidelity").size()
-        lines += [
-            "## Full against fast fidelity (the method, asymmetric arena)",
-            "",
-            "| fidelity | P (median) | final R (median) | MAE (median) | runs |",
-            "|---|---|---|---|---|",
-        ]
-        lines += [
-            f"| {f} | {r.objects_collected:.1f} | {r.allocation_ratio_final:.2f} | {r.mae:.3f} | {runs[f]} |"
-            for f, r in med.iterrows()
-        ]
-        if {"full", "fast"} <= set(med.index):
-            dp = abs(med.loc["full", "objects_collected"] / med.loc["fast", "objects_collected"] - 1)
-            dr = abs(med.loc["full", "allocation_ratio_final"] - med.loc["fast", "allocation_ratio_final"])
-            lines += [
-                "",
-                f"Median P differs by {dp:.1%} (criterion 10 %: {'met' if dp <= 0.1 else 'NOT met'}), "
-                f"median final R by {dr:.3f} (criterion 0.05: {'met' if dr <= 0.05 else 'NOT met'}).",
-                "",
-            ]
+        lines += _section_fidelity_check(found["fidelity_check"][0])
     path = study / "REPORT.md"
     path.write_text("\n".join(lines) + "\n")
     return path

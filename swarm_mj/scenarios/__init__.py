@@ -10,8 +10,3 @@ REGISTRY: dict[str, type[Scenario]] = {
     "harvest_store": HarvestStore,
 }
 
-
-def scenario_class(kind: str) -> type[Scenario]:
-    if kind not in REGISTRY:
-        raise KeyError(f"unknown scenario kind {kind!r}; allowed: {', '.join(sorted(REGISTRY))}")
-    return REGISTRY[kind]

@@ -2,7 +2,13 @@
 
 A scenario spawns and replenishes objects, decides that an object reached the nest or that a
 task's deadline passed, keeps the metrics and says when the experiment ends. It never decides
-for a robot. Every phase takes the world and nothing else.
+for a robot. Every phase takes the world and nothing else. Of a controller it reads only the
+values the controller declares in ``REPORTS`` (``World.reported``).
+
+Holding is the scenario's: ``holding`` says what each robot holds (by default, the physical
+gripper's object; scenarios with abstract objects keep their own flags). The gripper reading
+a controller sees, the trajectories' ``carrying`` column and the drift resampling at a grip all
+come from it.
 """
 
 from __future__ import annotations
@@ -11,21 +17,28 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from swarm_mj.control import check_known_keys
+
 if TYPE_CHECKING:
+    from swarm_mj.bodies import Group
     from swarm_mj.world import World
 
 
 class Scenario:
-    """Base scenario: nothing happens, no metrics. ``PARAMS`` lists the accepted parameters."""
+    """Base scenario: nothing happens; metrics say how many robots hold an object and how spread
+    out the swarm is. ``PARAMS`` lists the accepted parameters and their defaults."""
 
     PARAMS: dict[str, Any] = {}
 
+    @classmethod
+    def check_params(cls, params: dict[str, Any]) -> dict[str, Any]:
+        """The full parameters (defaults filled in); ValueError on an unknown key or a bad value.
+        Runs when the scenario file is read. Subclasses add their value checks."""
+        check_known_keys(params, cls.PARAMS, f"scenario {cls.__name__}")
+        return {**cls.PARAMS, **params}
+
     def __init__(self, params: dict[str, Any]):
-        unknown = set(params) - set(self.PARAMS)
-        if unknown:
-            allowed = ", ".join(sorted(self.PARAMS)) or "none"
-            raise ValueError(f"scenario {type(self).__name__}: unknown keys {sorted(unknown)} (allowed: {allowed})")
-        self.params = {**self.PARAMS, **params}
+        self.params = self.check_params(params)
 
     def initialize_episode(self, world: World) -> None:
         """Called once after the world is reset, before the first tick."""
@@ -40,7 +53,7 @@ class Scenario:
         """The scenario's metrics now (sampled every sample period into metrics.csv)."""
         xy = world.poses()[:, :2]
         return {
-            "robots_holding": float(np.count_nonzero(world.grippers.held >= 0)),
+            "robots_holding": float(np.count_nonzero(self.holding(world))),
             "spread": float(np.sqrt(((xy - xy.mean(axis=0)) ** 2).sum(axis=1).mean())),
         }
 
@@ -48,20 +61,20 @@ class Scenario:
         """The run's result (summary.json ``metrics``); by default the last sample's metrics."""
         return self.metrics(world)
 
-    def grip(self, world: World, group, rows: np.ndarray) -> np.ndarray:
+    def holding(self, world: World) -> np.ndarray:
+        """(N,) bool: whether each robot holds an object (abstract objects override this)."""
+        return world.grippers.held >= 0
+
+    def grip(self, world: World, group: Group, rows: np.ndarray) -> np.ndarray:
         """Robots ``rows`` of ``group`` ask to grip; returns a GRIP_* result per row.
 
         By default the physical gripper acts; scenarios with abstract objects override this.
         """
         return world.grip_physical(group, rows)
 
-    def release(self, world: World, group, rows: np.ndarray) -> None:
+    def release(self, world: World, group: Group, rows: np.ndarray) -> None:
         """Robots ``rows`` of ``group`` open their grippers."""
         world.release_physical(group, rows)
-
-    def carrying(self, world: World) -> np.ndarray:
-        """(N,) bool: whether each robot carries an object (abstract objects override this)."""
-        return world.grippers.held >= 0
 
     def is_finished(self, world: World) -> bool:
         return False

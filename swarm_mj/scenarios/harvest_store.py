@@ -49,10 +49,12 @@ class HarvestStore(Scenario):
         "ratio_period": 5.0,  # s between samples of R for the MAE (the paper's 5 s)
     }
 
-    def __init__(self, params):
-        super().__init__(params)
-        if self.params["objects"] not in ("abstract", "physical"):
-            raise ValueError(f"scenario objects = {self.params['objects']!r}: allowed abstract, physical")
+    @classmethod
+    def check_params(cls, params: dict[str, Any]) -> dict[str, Any]:
+        full = super().check_params(params)
+        if full["objects"] not in ("abstract", "physical"):
+            raise ValueError(f"scenario objects = {full['objects']!r}: allowed abstract, physical")
+        return full
 
     # --- lifecycle ----------------------------------------------------------------------------
 
@@ -66,10 +68,12 @@ class HarvestStore(Scenario):
         self.prev_task = self._tasks(world)
         self.next_ratio = 0.0
         self.returning: list[int] = []  # stored physical objects waiting for room at the source
-        world.virtual_holding = np.zeros(n, bool)
+        self.abstract_holding = np.zeros(n, bool)  # abstract objects: whether each robot carries one
 
-    def _tasks(self, world: World) -> np.ndarray:
-        return np.concatenate([np.asarray(getattr(g.controller, "task", np.full(g.n, -1))) for g in world.groups])
+    @staticmethod
+    def _tasks(world: World) -> np.ndarray:
+        """(N,) each robot's subtask as its controller reports it: 0 harvest, 1 store, -1 none."""
+        return world.reported("task", -1)
 
     def before_step(self, world: World) -> None:
         if self.returning:
@@ -90,12 +94,10 @@ class HarvestStore(Scenario):
         if world.time >= self.next_ratio - 1e-9:
             self.ratios.append((world.time, self._ratio(task)))
             self.next_ratio += self.params["ratio_period"]
-        for g in world.groups:
-            delays = getattr(g.controller, "last_delay", None)
-            if delays is not None:
-                for row in np.flatnonzero(np.isfinite(delays)):
-                    task_name = "harvest" if task[g.robots[row]] == 0 else "store"
-                    world.log_event(int(g.robots[row]), "interface delay", f"{delays[row]:.1f} s ({task_name})")
+        delays = world.reported("last_delay", np.nan)
+        for r in np.flatnonzero(np.isfinite(delays)):
+            task_name = "harvest" if task[r] == 0 else "store"
+            world.log_event(int(r), "interface delay", f"{delays[r]:.1f} s ({task_name})")
 
     @staticmethod
     def _ratio(task: np.ndarray) -> float:
@@ -104,10 +106,10 @@ class HarvestStore(Scenario):
 
     # --- objects --------------------------------------------------------------------------------
 
-    def carrying(self, world: World) -> np.ndarray:
+    def holding(self, world: World) -> np.ndarray:
         if self.params["objects"] == "physical":
-            return world.grippers.held >= 0
-        return world.virtual_holding.copy()
+            return super().holding(world)
+        return self.abstract_holding.copy()
 
     def _in_zone(self, world: World, robots: np.ndarray, zone: str, margin: float = 0.0) -> np.ndarray:
         poses, _ = world.shapes()
@@ -117,7 +119,7 @@ class HarvestStore(Scenario):
         if self.params["objects"] == "physical":
             return super().grip(world, group, rows)
         robots = group.robots[rows]
-        holding = world.virtual_holding
+        holding = self.abstract_holding
         result = np.full(len(rows), GRIP_NOTHING_IN_REACH, dtype=np.int8)
         result[holding[robots]] = GRIP_OK
         free = ~holding[robots]
@@ -146,15 +148,13 @@ class HarvestStore(Scenario):
                 world.move_object(o, home)
                 self.returning.remove(o)
 
-    def _moving(self, world: World) -> np.ndarray:
-        out = np.zeros(world.n_robots, bool)
-        for g in world.groups:
-            if g.command is not None:
-                out[g.robots] = (np.abs(g.command.left) + np.abs(g.command.right)) > 1e-6
-        return out
+    @staticmethod
+    def _moving(world: World) -> np.ndarray:
+        """(N,) whether each robot's tracks were commanded to move at the last tick."""
+        return np.concatenate([g.actuators.moving for g in world.groups])
 
     def _transfer(self, world: World, taker: int, poses: np.ndarray, moving: np.ndarray) -> int:
-        holding = world.virtual_holding
+        holding = self.abstract_holding
         reach = self.params["transfer_reach"]
         if taker in self.pending:
             giver, done_at = self.pending[taker]
@@ -193,7 +193,7 @@ class HarvestStore(Scenario):
                     world.move_object(int(o), (-1.0 - 0.2 * int(o), -1.0))
                     self.returning.append(int(o))
             return
-        holding = world.virtual_holding
+        holding = self.abstract_holding
         for r, nest in zip(robots, in_nest, strict=True):
             if holding[r]:
                 holding[r] = False
