@@ -26,6 +26,7 @@ from queue import Empty
 import numpy as np
 
 from swarm_mj.config import Config, load_config
+from swarm_mj.fidelity import LEVELS
 
 TARGETS = {
     ("brutschy-18", "full"): 60,
@@ -47,15 +48,16 @@ class Case:
     name: str
     path: Path
 
-    def config(self, fidelity: str) -> Config:
-        return load_config(self.path, [f"swarm.0.fidelity={fidelity}"])
+    def config(self, fidelity: str | None = None) -> Config:
+        """The case's scenario, at ``fidelity`` (default: the file's)."""
+        return load_config(self.path, [] if fidelity is None else [f"swarm.0.fidelity={fidelity}"])
 
 
 def cases() -> list[Case]:
     """The bench cases: the studies' scenes first, then the scale cases by robot count."""
     folder = Path(str(resources.files("swarm_mj.bench_cases")))
     found = [Case(p.stem, p) for p in folder.glob("*.toml")]
-    return sorted(found, key=lambda c: (c.name.startswith("scale-"), sum(s.count for s in c.config("full").swarm)))
+    return sorted(found, key=lambda c: (c.name.startswith("scale-"), sum(s.count for s in c.config().swarm)))
 
 
 def machine() -> dict:
@@ -112,7 +114,7 @@ def _measure(case: Case, fidelity: str, quick: bool, queue) -> None:
 
 
 def run_bench(
-    names: list[str] | None = None, quick: bool = False, fidelities=("full", "fast"), progress=print
+    names: list[str] | None = None, quick: bool = False, fidelities: tuple[str, ...] = tuple(LEVELS), progress=print
 ) -> list[dict]:
     """Run the selected cases (all by default), each in its own process; returns the results."""
     known = cases()

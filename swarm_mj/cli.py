@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 from swarm_mj.config import ConfigError
+from swarm_mj.fidelity import LEVELS
 
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
@@ -108,7 +109,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="NAME",
         help="run only this case (repeatable): brutschy-18, pini-20, scale-18 ... scale-1000",
     )
-    bench.add_argument("--fidelity", choices=["full", "fast"], action="append", help="only this fidelity")
+    bench.add_argument("--fidelity", choices=list(LEVELS), action="append", help="only this fidelity level")
 
     report = sub.add_parser("report", help="write a study's reproduction report from sweep outputs")
     report.add_argument("study", type=Path, help="the study's folder, e.g. runs/brutschy2012")
@@ -199,11 +200,14 @@ def cmd_bench(args: argparse.Namespace) -> int:
     print(f"machine: {info['cpu']}, {info['cores']} cores, Python {info['python']}")
     print(HEADER)
     try:
-        results = run_bench(args.cases, args.quick, tuple(args.fidelity or ("full", "fast")))
+        results = run_bench(args.cases, args.quick, tuple(args.fidelity or LEVELS))
     except ValueError as exc:
         print(f"swarm-mj bench: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    for fidelity in ("full", "fast"):
+    except RuntimeError as exc:
+        print(f"swarm-mj bench: {exc}", file=sys.stderr)
+        return 1
+    for fidelity in LEVELS:
         p = scaling_exponent(results, fidelity)
         if p is not None:
             print(f"cost per physics step grows as N^{p:.2f} ({fidelity}, scale cases)")

@@ -86,9 +86,6 @@ class SweepError(ConfigError):
 
 def _key_exists(config: Config, key: str) -> bool:
     """Whether dotted ``key`` names a setting of the scenario (defaults included)."""
-    import controllers
-    from swarm_mj.scenarios import REGISTRY as SCENARIOS
-
     parts = key.split(".")
     node: Any = config.model_dump()
     for i, part in enumerate(parts):
@@ -100,11 +97,10 @@ def _key_exists(config: Config, key: str) -> bool:
             if part not in node:
                 # free-form tables: a controller's params and a scenario's parameters
                 if parts[0] == "swarm" and i == 3 and parts[2] == "params":
-                    ctrl = controllers.REGISTRY.get(config.swarm[int(parts[1])].controller)
-                    return ctrl is not None and part in ctrl.PARAMS and i == len(parts) - 1
+                    ctrl = config.swarm[int(parts[1])].controller_class
+                    return part in ctrl.PARAMS and i == len(parts) - 1
                 if parts[0] == "scenario" and i == 1:
-                    scen = SCENARIOS.get(config.scenario.kind)
-                    return scen is not None and part in scen.PARAMS and i == len(parts) - 1
+                    return part in config.scenario.scenario_class.PARAMS and i == len(parts) - 1
                 return False
             node = node[part]
         else:
@@ -141,7 +137,10 @@ def load_sweep(path: Path | str, repetitions: int | None = None, grid: list[str]
         raise SweepError(f'sweep {path}: needs base = "scenario.toml"')
     base_path = (path.parent / data["base"]).resolve()
     base = read_toml(base_path)
-    base_config = validate(base)
+    try:
+        base_config = validate(base)
+    except ConfigError as exc:
+        raise SweepError(f"sweep {path}: base {base_path.name}: {exc}") from None
     reps = data.get("repetitions", 1)
     if isinstance(reps, int) and not isinstance(reps, bool):
         if reps < 1:

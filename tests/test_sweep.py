@@ -173,6 +173,32 @@ def test_bad_sweep_files_exit_2(tmp_path, capsys, text, message):
     assert not out.exists()
 
 
+@pytest.mark.parametrize(
+    "change,message",
+    [
+        (('params = { left = 0.1, right = 0.12 }', 'controller = "nope"'), "swarm.0.controller: controller = 'nope'"),
+        (("right = 0.12", "rihgt = 0.12"), "swarm.0.params: controller Constant: unknown params ['rihgt']"),
+        (
+            ("right = 0.12 }", 'right = 0.12 }\n[scenario]\nkind = "free"\nr_opt = 1'),
+            "scenario: scenario Scenario: unknown params ['r_opt']",
+        ),
+    ],
+)
+def test_bad_sweep_base_exits_2_naming_the_key(tmp_path, capsys, change, message):
+    """A base that names an unknown controller, controller parameter or scenario key fails when
+    the sweep is read, before any run (not as a table of failed runs)."""
+    text = (DATA / "tiny.toml").read_text().replace(*change)
+    assert text != (DATA / "tiny.toml").read_text()
+    (tmp_path / "tiny.toml").write_text(text)
+    sweep = tmp_path / "sweep.toml"
+    sweep.write_text('base = "tiny.toml"\nrepetitions = 1\n')
+    out = tmp_path / "out"
+    assert cli("sweep", sweep, "--out", out, "--quiet") == 2
+    err = capsys.readouterr().err
+    assert "base tiny.toml" in err and message in err, err
+    assert not out.exists()
+
+
 def test_existing_results_need_resume(local, capsys):
     assert cli("sweep", SWEEP, "--out", local, "--quiet") == 2
     assert "use --resume" in capsys.readouterr().err
