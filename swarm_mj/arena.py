@@ -17,6 +17,10 @@ import numpy as np
 
 from swarm_mj.geometry import floor_grey
 
+#: Name of the arena's camera that looks straight down on the whole arena (videos use it).
+OVERHEAD_CAMERA = "overhead"
+#: Colour of the walls (RGB in [0, 1]), in renders and recordings.
+WALL_RGB = (0.45, 0.3, 0.2)
 #: Collision bits shared by every model: 1 floor, 2 bodies (robots, walls, objects).
 FLOOR_BIT = 1
 BODY_BIT = 2
@@ -134,6 +138,31 @@ class ArenaLayout:
             return Zone("arena", (0.0, 0.0, *self.size), self.floor_grey)
         raise KeyError(f"no zone named {name!r}; zones: {', '.join(['arena'] + [z.name for z in self.zones])}")
 
+    def wall_boxes(self) -> list[tuple[str, list[float], list[float], float]]:
+        """Every wall as a box: (name, centre (3,), half sizes (3,), yaw rad), m. The four
+        boundary walls stand outside the arena's rectangle; interior walls follow their segments."""
+        w, h = self.size
+        t, wh = self.wall_thickness, self.wall_height
+        boxes = [
+            ("wall_south", [w / 2, -t / 2, wh / 2], [w / 2 + t, t / 2, wh / 2], 0.0),
+            ("wall_north", [w / 2, h + t / 2, wh / 2], [w / 2 + t, t / 2, wh / 2], 0.0),
+            ("wall_west", [-t / 2, h / 2, wh / 2], [t / 2, h / 2, wh / 2], 0.0),
+            ("wall_east", [w + t / 2, h / 2, wh / 2], [t / 2, h / 2, wh / 2], 0.0),
+        ]
+        for i, wall in enumerate(self.walls):
+            a, b = np.asarray(wall.start, float), np.asarray(wall.end, float)
+            d = b - a
+            centre = [*(a + b) / 2, wall.height / 2]
+            boxes.append(
+                (
+                    f"wall_{i}",
+                    centre,
+                    [np.linalg.norm(d) / 2, wall.thickness / 2, wall.height / 2],
+                    float(np.arctan2(d[1], d[0])),
+                )
+            )
+        return boxes
+
     def wall_segments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Walls as segments for sensing: (S, 2) starts, (S, 2) ends, (S,) heights, m.
 
@@ -202,33 +231,14 @@ def build_arena(layout: ArenaLayout) -> mujoco.MjSpec:
             conaffinity=0,
             group=2,
         )
-    t, wh = layout.wall_thickness, layout.wall_height
-    for name, size, pos in (
-        ("wall_south", [w / 2 + t, t / 2, wh / 2], [w / 2, -t / 2, wh / 2]),
-        ("wall_north", [w / 2 + t, t / 2, wh / 2], [w / 2, h + t / 2, wh / 2]),
-        ("wall_west", [t / 2, h / 2, wh / 2], [-t / 2, h / 2, wh / 2]),
-        ("wall_east", [t / 2, h / 2, wh / 2], [w + t / 2, h / 2, wh / 2]),
-    ):
+    for name, centre, half, yaw in layout.wall_boxes():
         wb.add_geom(
             name=name,
             type=mujoco.mjtGeom.mjGEOM_BOX,
-            size=size,
-            pos=pos,
-            rgba=[0.45, 0.3, 0.2, 1],
-            contype=BODY_BIT,
-            conaffinity=BODY_BIT,
-        )
-    for i, wall in enumerate(layout.walls):
-        a, b = np.asarray(wall.start, float), np.asarray(wall.end, float)
-        d = b - a
-        yaw = np.arctan2(d[1], d[0])
-        wb.add_geom(
-            name=f"wall_{i}",
-            type=mujoco.mjtGeom.mjGEOM_BOX,
-            size=[np.linalg.norm(d) / 2, wall.thickness / 2, wall.height / 2],
-            pos=[*(a + b) / 2, wall.height / 2],
+            size=half,
+            pos=centre,
             quat=[np.cos(yaw / 2), 0, 0, np.sin(yaw / 2)],
-            rgba=[0.45, 0.3, 0.2, 1],
+            rgba=[*WALL_RGB, 1],
             contype=BODY_BIT,
             conaffinity=BODY_BIT,
         )
@@ -254,20 +264,26 @@ def build_arena(layout: ArenaLayout) -> mujoco.MjSpec:
         diffuse=[0.25, 0.25, 0.25],
         specular=[0.0, 0.0, 0.0],
     )
-    # Overhead camera framing the whole arena (fovy 45 deg): height from the larger side.
-    height = 0.5 * max(w, h) / np.tan(np.radians(22.5)) * 1.08
-    wb.add_camera(name="overhead", pos=[w / 2, h / 2, height], quat=[1, 0, 0, 0], fovy=45)
+    # Overhead camera framing the whole arena in a 4:3 frame (fovy 45 deg; the renderer refits it
+    # to its frame's aspect)
+    height = 0.5 * max(h, w * 3 / 4) / np.tan(np.radians(22.5)) * 1.06
+    wb.add_camera(name=OVERHEAD_CAMERA, pos=[w / 2, h / 2, height], quat=[1, 0, 0, 0], fovy=45)
     return spec
 
 
-def show_zones(model: mujoco.MjModel, layout: ArenaLayout) -> None:
-    """Move and recolour the compiled model's zone geoms to ``layout``'s zones (same names)."""
+def show_zones(model: mujoco.MjModel, data: mujoco.MjData, layout: ArenaLayout) -> None:
+    """Move and recolour the compiled model's zone geoms to ``layout``'s zones (same names).
+
+    The zones' body never moves, so MuJoCo does not recompute its geoms' world positions: they
+    are written here too (renders read them)."""
     for z in layout.zones:
         gid = model.geom(f"zone_{z.name}").id
         x0, y0, x1, y1 = z.rect
         model.geom_size[gid, :2] = [(x1 - x0) / 2, (y1 - y0) / 2]
         model.geom_pos[gid, :2] = [(x0 + x1) / 2, (y0 + y1) / 2]
         model.geom_rgba[gid, :3] = z.grey
+        body = model.geom_bodyid[gid]
+        data.geom_xpos[gid] = data.xpos[body] + data.xmat[body].reshape(3, 3) @ model.geom_pos[gid]
 
 
 # --- presets -----------------------------------------------------------------------------------

@@ -1,9 +1,11 @@
 """Rerun recordings. This module owns the entity-path tree:
 
-    world/arena/floor, world/arena/zones/<zone>, world/arena/walls, world/arena/lights,
-    world/arena/sources/<source>             static geometry, logged once
+    world/arena/floor, world/arena/walls     static geometry from the layout (interior walls
+    world/arena/lights, world/arena/sources/<source>   included), logged once
+    world/arena/zones/<zone>                 floor zones, at t = 0 and wherever they move
     world/robots/<robot>                     pose (Transform3D) per sample
-    world/robots/<robot>/body                the robot's hull (static size), colour and label = state
+    world/robots/<robot>/body                the robot's collision hull (static, from its model),
+                                             colour and label = state
                                              (sent where the state changes)
     world/robots/<robot>/senses/<sense>      readings, with --record-senses
     world/trails                             every robot's last TRAIL_SAMPLES positions, per sample
@@ -23,6 +25,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from swarm_mj.arena import WALL_RGB
 from swarm_mj.world import World
 
 TIMELINE = "sim_time"
@@ -88,6 +91,7 @@ class Recorder:
         self._senses_t: list[float] = []
         self._history: list[np.ndarray] = []  # (N, 2) positions of the last samples sent, for trails
         self._last_state: np.ndarray | None = None  # (N,) states last sent
+        self._layouts_sent = 0  # entries of world.layout_changes already logged
         self._log_static()
 
     # --- static ------------------------------------------------------------------------------
@@ -107,32 +111,16 @@ class Recorder:
             ),
             static=True,
         )
-        for z in lay.zones:
-            x0, y0, x1, y1 = z.rect
-            grey = int(255 * z.grey)
-            rec.log(
-                f"world/arena/zones/{z.name}",
-                rr.Boxes3D(
-                    centers=[[(x0 + x1) / 2, (y0 + y1) / 2, 0.0]],
-                    half_sizes=[[(x1 - x0) / 2, (y1 - y0) / 2, 0.0005]],
-                    colors=[[grey, grey, grey]],
-                    fill_mode="solid",
-                    labels=[z.name],
-                ),
-                static=True,
-            )
-        t, wh = lay.wall_thickness, lay.wall_height
+        walls = lay.wall_boxes()
         rec.log(
             "world/arena/walls",
             rr.Boxes3D(
-                centers=[
-                    [w / 2, -t / 2, wh / 2],
-                    [w / 2, h + t / 2, wh / 2],
-                    [-t / 2, h / 2, wh / 2],
-                    [w + t / 2, h / 2, wh / 2],
-                ],
-                half_sizes=[[w / 2 + t, t / 2, wh / 2]] * 2 + [[t / 2, h / 2, wh / 2]] * 2,
-                colors=[[115, 77, 51]],
+                centers=[c for _, c, _, _ in walls],
+                half_sizes=[hs for _, _, hs, _ in walls],
+                rotation_axis_angles=[rr.RotationAxisAngle(axis=[0, 0, 1], radians=yaw) for *_, yaw in walls],
+                colors=[[int(255 * c) for c in WALL_RGB]],
+                labels=[name for name, *_ in walls],
+                show_labels=False,
                 fill_mode="solid",
             ),
             static=True,
@@ -157,18 +145,38 @@ class Recorder:
             )
         for grp in self.world.groups:
             r = grp.rtype.body_radius
-            height = {"footbot": 0.147, "sbot": 0.1}.get(grp.rtype.name, 0.1)
+            bottom, top = grp.rtype.hull
             for name in grp.names:
                 rec.log(
                     f"{robot_path(name)}/body",
-                    rr.Cylinders3D(lengths=[height], radii=[r], centers=[[0, 0, height / 2]], fill_mode="solid"),
+                    rr.Cylinders3D(
+                        lengths=[top - bottom], radii=[r], centers=[[0, 0, (top + bottom) / 2]], fill_mode="solid"
+                    ),
                     static=True,
                 )
                 rec.log(
                     f"{robot_path(name)}/heading",
-                    rr.Arrows3D(origins=[[0, 0, height]], vectors=[[1.3 * r, 0, 0]], colors=[[20, 20, 20]]),
+                    rr.Arrows3D(origins=[[0, 0, top]], vectors=[[1.3 * r, 0, 0]], colors=[[20, 20, 20]]),
                     static=True,
                 )
+        self._log_zones(0.0, lay)
+
+    def _log_zones(self, t: float, layout) -> None:
+        """The floor zones at simulated time ``t`` (on the timeline: a zone may move during a run)."""
+        for z in layout.zones:
+            x0, y0, x1, y1 = z.rect
+            grey = int(255 * z.grey)
+            self.rec.send_columns(
+                f"world/arena/zones/{z.name}",
+                indexes=[rr.TimeColumn(TIMELINE, duration=[t])],
+                columns=rr.Boxes3D.columns(
+                    centers=[[(x0 + x1) / 2, (y0 + y1) / 2, 0.0]],
+                    half_sizes=[[(x1 - x0) / 2, (y1 - y0) / 2, 0.0005]],
+                    colors=[[grey, grey, grey]],
+                    fill_mode=["solid"],
+                    labels=[z.name],
+                ),
+            )
 
     # --- per sample --------------------------------------------------------------------------
 
@@ -206,6 +214,9 @@ class Recorder:
         )
 
     def flush(self) -> None:
+        for t, layout in self.world.layout_changes[self._layouts_sent :]:
+            self._log_zones(t, layout)
+        self._layouts_sent = len(self.world.layout_changes)
         if not self._t:
             return
         rec = self.rec

@@ -1,5 +1,5 @@
-"""Headless rendering: MuJoCo's renderer under EGL, an overhead camera framing the arena (or one
-following a robot), MP4 through mediapy with imageio-ffmpeg's ffmpeg.
+"""Headless rendering: MuJoCo's renderer under EGL, the arena's overhead camera (or one following a
+robot), MP4 through mediapy with imageio-ffmpeg's ffmpeg.
 
 Shadows, reflections, skybox and multisampling are off by default: on a CPU (Mesa llvmpipe)
 they cost about 8x the frame time.
@@ -17,11 +17,16 @@ import mediapy  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
+from swarm_mj.arena import OVERHEAD_CAMERA  # noqa: E402
 from swarm_mj.world import World  # noqa: E402
 
 #: Playback rate of written videos; frames are taken at their own rate per simulated second,
 #: so a capture rate below this is a time-lapse.
 PLAYBACK_FPS = 30
+
+
+#: The overhead view's frame around the arena: 1.06 = 3 % on each side of the longer fit.
+FRAME_MARGIN = 1.06
 
 
 class FrameRenderer:
@@ -39,19 +44,19 @@ class FrameRenderer:
             vis.quality.offsamples = 0
         self.renderer = mujoco.Renderer(world.model, height, width)
         self.fancy = fancy
-        self.camera = mujoco.MjvCamera()
-        w, h = world.layout.size
         if follow is None:
-            self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
-            self.camera.lookat[:] = [w / 2, h / 2, 0.0]
-            self.camera.azimuth, self.camera.elevation = 90.0, -90.0
-            half = np.tan(np.radians(vis.global_.fovy / 2))
-            self.camera.distance = 1.06 * max(h / 2 / half, w / 2 / (half * width / height))
+            # the arena's own camera, raised or lowered so that the arena fills this frame's aspect
+            self.camera: mujoco.MjvCamera | str = OVERHEAD_CAMERA
+            cam = world.model.camera(OVERHEAD_CAMERA)
+            w, h = world.layout.size
+            half = np.tan(np.radians(cam.fovy[0] / 2))
+            cam.pos[2] = FRAME_MARGIN * max(h / 2, w / 2 / (width / height)) / half
         else:
             names = [n for g in world.groups for n in g.names]
             if follow not in names:
                 raise ValueError(f"--video-follow {follow!r}: no such robot (robots: {names[0]} ... {names[-1]})")
             g = next(g for g in world.groups if follow in g.names)
+            self.camera = mujoco.MjvCamera()
             self.camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
             self.camera.trackbodyid = int(g.body_ids[g.names.index(follow)])
             self.camera.distance, self.camera.elevation, self.camera.azimuth = 1.2, -55.0, 90.0

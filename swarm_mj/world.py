@@ -172,7 +172,7 @@ class World:
         """Change the floor zones during a run (same size and zone names), in renders and recordings."""
         if layout.size != self.layout.size or [z.name for z in layout.zones] != [z.name for z in self.layout.zones]:
             raise ValueError("set_layout: the new layout must keep the arena size and the zone names")
-        show_zones(self.model, layout)
+        show_zones(self.model, self.data, layout)
         self.layout = layout
         self.layout_changes.append((self.time, layout))
 

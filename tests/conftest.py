@@ -1,15 +1,25 @@
-"""Shared helpers: worlds built from a scenario dict, and a scripted controller for tests."""
+"""Shared helpers: the command line, worlds built from a scenario dict, direct driving, and a
+throw-away models folder for bad-model tests."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
+from swarm_mj import robots
+from swarm_mj.cli import main
 from swarm_mj.config import validate
 from swarm_mj.control import Command
 from swarm_mj.world import World
 
 ROBOT_FIDELITY = [("footbot", "full"), ("footbot", "fast"), ("sbot", "full"), ("sbot", "fast")]
+
+
+def cli(*args) -> int:
+    """Run ``swarm-mj ARGS`` in this process; its exit status."""
+    with pytest.raises(SystemExit) as exc:
+        main([str(a) for a in args])
+    return exc.value.code
 
 
 def scenario(
@@ -65,3 +75,19 @@ def drive(world: World, left, right, seconds: float, group: int = 0, **cmd) -> N
 @pytest.fixture(params=ROBOT_FIDELITY, ids=lambda p: f"{p[0]}-{p[1]}")
 def robot_fidelity(request):
     return request.param
+
+
+@pytest.fixture
+def model_dir(monkeypatch, tmp_path):
+    """A models folder of its own: ``add(name, xml)`` writes models/<name>/<name>.xml there and
+    registers it as a robot type (the robot-type cache is cleared before and after)."""
+
+    def add(name: str, xml: str) -> None:
+        (tmp_path / name).mkdir()
+        (tmp_path / name / f"{name}.xml").write_text(xml)
+        monkeypatch.setitem(robots.ROBOTS, name, name)
+
+    monkeypatch.setattr(robots, "models_dir", lambda: tmp_path)
+    robots.robot_type.cache_clear()
+    yield add
+    robots.robot_type.cache_clear()

@@ -16,33 +16,35 @@ def test_missing_model_file(monkeypatch):
         robots.robot_type("ghostbot")
 
 
-def test_malformed_model_file(monkeypatch, tmp_path):
-    (tmp_path / "brokenbot").mkdir()
-    (tmp_path / "brokenbot" / "brokenbot.xml").write_text("<mujoco><worldbody><body name='a'><geom size=")
-    monkeypatch.setattr(robots, "models_dir", lambda: tmp_path)
-    monkeypatch.setitem(robots.ROBOTS, "brokenbot", "brokenbot")
-    robots.robot_type.cache_clear()
-    try:
-        with pytest.raises(ValueError, match=r"cannot load model .*brokenbot\.xml"):
-            robots.robot_type("brokenbot")
-    finally:
-        robots.robot_type.cache_clear()
+def test_malformed_model_file(model_dir):
+    model_dir("brokenbot", "<mujoco><worldbody><body name='a'><geom size=")
+    with pytest.raises(ValueError, match=r"cannot load model .*brokenbot\.xml"):
+        robots.robot_type("brokenbot")
 
 
-def test_model_without_constants(monkeypatch, tmp_path):
-    (tmp_path / "plainbot").mkdir()
-    (tmp_path / "plainbot" / "plainbot.xml").write_text(
+def test_model_without_constants(model_dir):
+    model_dir(
+        "plainbot",
         "<mujoco><worldbody><body name='plainbot'><freejoint/><geom name='track_left' size='0.1'/>"
-        "<geom name='track_right' size='0.1'/></body></worldbody></mujoco>"
+        "<geom name='track_right' size='0.1'/></body></worldbody></mujoco>",
     )
-    monkeypatch.setattr(robots, "models_dir", lambda: tmp_path)
-    monkeypatch.setitem(robots.ROBOTS, "plainbot", "plainbot")
-    robots.robot_type.cache_clear()
-    try:
-        with pytest.raises(ValueError, match=r'plainbot\.xml lacks <custom><numeric name="wheel_separation">'):
-            robots.robot_type("plainbot")
-    finally:
-        robots.robot_type.cache_clear()
+    with pytest.raises(ValueError, match=r'plainbot\.xml lacks <custom><numeric name="wheel_separation">'):
+        robots.robot_type("plainbot")
+
+
+def test_model_without_a_chassis(model_dir):
+    numerics = "".join(
+        f'<numeric name="{k}" data="0.1"/>'
+        for k in ("wheel_separation", "max_speed", "body_radius", "proximity_range", "camera_range", "gripper_reach",
+                  "height")
+    )  # fmt: skip
+    model_dir(
+        "hullless",
+        f"<mujoco><custom>{numerics}</custom><worldbody><body name='hullless'><freejoint/>"
+        "<geom name='track_left' size='0.1'/><geom name='track_right' size='0.1'/></body></worldbody></mujoco>",
+    )
+    with pytest.raises(ValueError, match=r'hullless\.xml needs its collision hull as a geom named "chassis"'):
+        robots.robot_type("hullless")
 
 
 def test_arena_too_small_for_its_robots():

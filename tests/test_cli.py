@@ -8,22 +8,17 @@ import signal
 import subprocess
 import sys
 import time
+from importlib import metadata
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
-
-from swarm_mj.cli import main
+from conftest import cli
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "runs" / "examples" / "footbots.toml"
 
-
-def cli(*args: str) -> int:
-    with pytest.raises(SystemExit) as exc:
-        main([str(a) for a in args])
-    return exc.value.code
 
 
 def _write(tmp_path: Path, text: str) -> Path:
@@ -85,7 +80,7 @@ def test_run_writes_every_file(recorded):
         assert key in summary, key
     assert summary["sim_seconds"] == pytest.approx(30.0)
     assert summary["physics_steps"] == 3000
-    assert summary["versions"]["mujoco"] == "4.0.1"
+    assert summary["versions"]["mujoco"] == metadata.version("mujoco")
     metrics = pd.read_csv(recorded / "metrics.csv")
     assert metrics.columns[0] == "t"
     assert abs(len(metrics) - 30.0 / 0.5) <= 1
@@ -300,5 +295,9 @@ def test_bench_writes_json(tmp_path):
     for key in ("case", "fidelity", "robots", "real_time_factor", "us_per_step", "share", "machine"):
         assert key in r
     assert set(r["share"]) >= {"physics", "sensors", "controllers", "scenario", "recording"}
-    assert abs(sum(r["share"].values()) - 1.0) < 1e-6 and r["robots"] == 18
+    # the timed phases cover the loop: what no phase accounts for is a small remainder
+    timed = {k: v for k, v in r["share"].items() if k != "other"}
+    assert all(0 < v < 1 for v in timed.values()), timed
+    assert sum(timed.values()) <= 1.0 + 1e-9 and r["share"]["other"] < 0.1, r["share"]
+    assert timed["physics"] > timed["controllers"] and r["robots"] == 18
     assert cli("bench", "--case", "scale-7") == 2

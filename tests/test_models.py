@@ -21,8 +21,25 @@ def test_model_folder_has_its_files(folder):
     d = models_dir() / folder
     for name in (f"{folder}.xml", "scene.xml", "README.md", "CHANGELOG.md"):
         assert (d / name).is_file(), f"models/{folder} lacks {name}"
-    readme = (d / "README.md").read_text()
-    assert "| " in readme and "source" in readme.lower(), f"models/{folder}/README.md needs its dimension table"
+    rows = _dimension_table((d / "README.md").read_text())
+    assert len(rows) >= 3, f"models/{folder}/README.md needs its dimension table (part | value | unit | source)"
+    for row in rows:
+        assert row["value"] and row["source"], f"models/{folder}/README.md: {row['part']!r} lacks a value or source"
+
+
+def _dimension_table(text: str) -> list[dict[str, str]]:
+    """The rows of the first markdown table whose header has the columns part, value, source."""
+    lines = [ln.strip() for ln in text.splitlines()]
+    for i, line in enumerate(lines):
+        cells = [c.strip().lower() for c in line.strip("|").split("|")]
+        if line.startswith("|") and {"part", "value", "source"} <= set(cells):
+            rows = []
+            for body in lines[i + 2 :]:
+                if not body.startswith("|"):
+                    break
+                rows.append(dict(zip(cells, (c.strip() for c in body.strip("|").split("|")), strict=False)))
+            return rows
+    return []
 
 
 @pytest.mark.parametrize("folder", FOLDERS)

@@ -6,16 +6,10 @@ import shutil
 from pathlib import Path
 
 import pytest
-
-from swarm_mj.cli import main
+from conftest import cli
 
 STUDY = Path(__file__).resolve().parent.parent / "runs" / "brutschy2012"
 
-
-def cli(*args) -> int:
-    with pytest.raises(SystemExit) as exc:
-        main([str(a) for a in args])
-    return exc.value.code
 
 
 @pytest.mark.slow

@@ -59,8 +59,9 @@ def test_proximity_matches_mujoco_rays_in_a_crowd(robot):
     diff = np.abs(ours - theirs)[~pressed]
     # grazing rays over bodies tilted by the crowd (our casts treat bodies as upright) may differ
     assert (diff > 2e-3).mean() < 0.01, np.sort(diff)[-10:]
-    assert np.median(diff[diff > 0]) < 5e-4 if np.any(diff > 0) else True
     seen = (theirs < g.rtype.proximity_range)[~pressed]
+    assert seen.sum() > 20
+    assert np.median(diff[seen]) < 5e-4
     assert np.percentile(diff[seen], 95) < 2e-3
 
 
@@ -93,11 +94,9 @@ def test_robot_occludes_light():
         "arena": {"size": [4.0, 4.0], "lights": [{"pos": [3.5, 2.0, 0.15]}]},
         "swarm": [{"robot": "footbot", "count": 2, "start_poses": [[1.0, 2.0, 0.0], [1.5, 2.0, 0.0]]}],
     }
-    obs = World(validate(data)).observe
     world = World(validate(data))
     light = world.observe(world.groups[0]).light
     assert light[0].max() < 1e-3 < light[1].max()
-    del obs
 
 
 @pytest.mark.parametrize("robot", ROBOTS)
@@ -256,8 +255,12 @@ def test_a_controller_cannot_reach_world_state():
         arr[...] = 0
     np.testing.assert_array_equal(world.poses(), before)
     assert world.observe(world.groups[0]).proximity.max() > 0
-    np.testing.assert_array_equal(world.groups[0].actuators.odometry, 0.0)  # odometry was zero anyway: copy check
+    # odometry and the gripper's result are the actuators' own state: an observation holds copies
     drive(world, 0.1, 0.1, 1.0)
+    odometry = world.groups[0].actuators.odometry.copy()
+    assert odometry[:, 0].min() > 0.05
     obs2 = world.observe(world.groups[0])
     obs2.odometry[...] = 99.0
-    assert world.groups[0].actuators.odometry.max() < 1.0
+    obs2.grip_result[...] = 99
+    np.testing.assert_array_equal(world.groups[0].actuators.odometry, odometry)
+    assert np.all(world.groups[0].actuators.grip_result != 99)

@@ -14,17 +14,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-
-from swarm_mj.cli import main
+from conftest import cli
 
 DATA = Path(__file__).resolve().parent / "data"
 SWEEP = DATA / "tiny_sweep.toml"
 
-
-def cli(*args) -> int:
-    with pytest.raises(SystemExit) as exc:
-        main([str(a) for a in args])
-    return exc.value.code
 
 
 def _comparable(table: pd.DataFrame) -> pd.DataFrame:
