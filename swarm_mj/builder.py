@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from swarm_mj import seeding
+from swarm_mj import mujoco_log, seeding
 from swarm_mj.actuation import Actuators
 from swarm_mj.arena import ArenaLayout, build_arena
 from swarm_mj.bodies import Group, Objects
@@ -47,6 +47,7 @@ class Assembly:
 
 def build(config: Config, seed: int) -> Assembly:
     """Build the world of ``config`` with run seed ``seed``; ValueError if it cannot be built."""
+    mujoco_log.install()
     layout = config.arena.layout()
     spec = build_arena(layout)
     spec.option.timestep = config.run.physics_dt

@@ -92,6 +92,7 @@ class Recorder:
         self._history: list[np.ndarray] = []  # (N, 2) positions of the last samples sent, for trails
         self._last_state: np.ndarray | None = None  # (N,) states last sent
         self._layouts_sent = 0  # entries of world.layout_changes already logged
+        self.events_sent = 0
         self._log_static()
 
     # --- static ------------------------------------------------------------------------------
@@ -202,7 +203,9 @@ class Recorder:
             self.flush()
 
     def events(self, events: list[dict]) -> None:
-        """Send events (dicts with t, robot, kind, detail) to the text log."""
+        """Send events (dicts with t, robot, kind, detail) to the text log; ``events_sent`` counts
+        every event sent so far."""
+        self.events_sent += len(events)
         if not events:
             return
         times = np.array([e["t"] for e in events])

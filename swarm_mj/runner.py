@@ -12,7 +12,8 @@ import os
 import shutil
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
@@ -23,6 +24,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 from tqdm import tqdm
 
+from swarm_mj import mujoco_log
 from swarm_mj.config import Config
 from swarm_mj.world import World
 
@@ -164,7 +166,7 @@ def simulate(
             break
 
 
-def summarize(config: Config, world: World, wall: float) -> dict:
+def summarize(config: Config, world: World, wall: float, mujoco_messages: list[str]) -> dict:
     """The run's summary.json content."""
     return {
         "scenario": config.model_dump(mode="json"),
@@ -175,6 +177,7 @@ def summarize(config: Config, world: World, wall: float) -> dict:
         "wall_seconds": wall,
         "real_time_factor": world.time / wall if wall > 0 else float("inf"),
         "physics_steps": world.physics_steps,
+        "mujoco_messages": mujoco_messages,
         "metrics": world.scenario.final_metrics(world),
     }
 
@@ -183,18 +186,31 @@ def run(config: Config, opts: RunOptions) -> dict:
     """Run ``config`` and write its outputs to ``opts.out``; returns the summary."""
     out = Path(opts.out)
     check_output_dir(out, opts.force)
-    world = World(config)  # configuration errors surface before anything is written
-    run_cfg = config.run
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.parent / f".{out.name}.partial-{os.getpid()}"
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir()
-    recorder = video = None
+    with mujoco_log.collect() as messages:
+        world = World(config)  # configuration errors surface before anything is written
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = out.parent / f".{out.name}.partial-{os.getpid()}"
+        shutil.rmtree(tmp, ignore_errors=True)
+        tmp.mkdir()
+        try:
+            summary = _run_into(world, opts, tmp, messages)
+            if out.exists():
+                shutil.rmtree(out) if out.is_dir() else out.unlink()
+            os.replace(tmp, out)
+        except BaseException:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
+    return summary
+
+
+def _run_into(world: World, opts: RunOptions, tmp: Path, messages: list[str]) -> dict:
+    """Simulate ``world`` and write every output into the folder ``tmp``; the summary."""
     # the renderer's and Rerun's imports stay out of the run's wall time, like every other import
     if opts.video:
         from swarm_mj.render import VideoWriter
     if opts.record:
         from swarm_mj.recorder import Recorder
+    recorder = video = None
     t0 = time.perf_counter()
     try:
         if opts.video:
@@ -204,30 +220,15 @@ def run(config: Config, opts: RunOptions) -> dict:
         if opts.record:
             recorder = Recorder(world, tmp / "recording.rrd", senses=opts.record_senses, with_video=opts.video)
         sampler = Sampler(world)
-        quiet = opts.quiet or not sys.stderr.isatty()
-        bar = tqdm(
-            total=round(run_cfg.duration, 6),
-            unit="sim s",
-            disable=quiet,
-            dynamic_ncols=True,
-            bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} sim s [{elapsed}<{remaining}{postfix}]",
-        )
-        n_events = 0
+        with _progress(world, opts.quiet, t0) as show:
 
-        def on_sample(poses: np.ndarray, states: np.ndarray, metrics: dict[str, float]) -> None:
-            nonlocal n_events
-            if recorder is not None:
-                recorder.sample(world.time, poses, states, metrics, world.senses_now())
-                if len(world.events) > n_events:
-                    recorder.events(world.events[n_events:])
-                    n_events = len(world.events)
-            if not quiet:
-                bar.set_postfix_str(f"{world.time / max(time.perf_counter() - t0, 1e-9):.1f}x real time")
-                bar.update(world.time - bar.n)
+            def on_sample(poses: np.ndarray, states: np.ndarray, metrics: dict[str, float]) -> None:
+                if recorder is not None:
+                    recorder.sample(world.time, poses, states, metrics, world.senses_now())
+                    recorder.events(world.events[recorder.events_sent :])
+                show()
 
-        simulate(world, sampler, on_sample, None if video is None else video.capture)
-        bar.close()
-
+            simulate(world, sampler, on_sample, None if video is None else video.capture)
         sampler.metrics_frame().to_csv(tmp / "metrics.csv", index=False)
         pq.write_table(sampler.trajectories(), tmp / "trajectories.parquet")
         pd.DataFrame(world.events, columns=["t", "robot", "kind", "detail"]).to_csv(tmp / "events.csv", index=False)
@@ -237,20 +238,39 @@ def run(config: Config, opts: RunOptions) -> dict:
             if video is not None:
                 recorder.video(tmp / "video.mp4", video.times)
             recorder.close()
-        summary = summarize(config, world, time.perf_counter() - t0)  # the whole run, recording included
-        (tmp / "summary.json").write_text(json.dumps(summary, indent=2, default=json_default) + "\n")
-        if out.exists():
-            shutil.rmtree(out) if out.is_dir() else out.unlink()
-        os.replace(tmp, out)
-        return summary
     except BaseException:
         if video is not None:
             try:
                 video.close()
             except Exception:  # noqa: BLE001 - cleaning up after the real error
                 pass
-        shutil.rmtree(tmp, ignore_errors=True)
         raise
+    summary = summarize(world.config, world, time.perf_counter() - t0, messages)  # recording included
+    (tmp / "summary.json").write_text(json.dumps(summary, indent=2, default=json_default) + "\n")
+    return summary
+
+
+@contextmanager
+def _progress(world: World, quiet: bool, t0: float) -> Iterator[Callable[[], None]]:
+    """A progress bar in simulated seconds (none when quiet or not on a terminal); yields its update."""
+    quiet = quiet or not sys.stderr.isatty()
+    bar = tqdm(
+        total=round(world.config.run.duration, 6),
+        unit="sim s",
+        disable=quiet,
+        dynamic_ncols=True,
+        bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} sim s [{elapsed}<{remaining}{postfix}]",
+    )
+
+    def show() -> None:
+        if not quiet:
+            bar.set_postfix_str(f"{world.time / max(time.perf_counter() - t0, 1e-9):.1f}x real time")
+            bar.update(world.time - bar.n)
+
+    try:
+        yield show
+    finally:
+        bar.close()
 
 
 def json_default(value):

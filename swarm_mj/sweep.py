@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from swarm_mj import mujoco_log
 from swarm_mj.config import Config, ConfigError, read_toml, set_dotted, validate
 from swarm_mj.runner import json_default
 
@@ -201,30 +202,33 @@ def execute(base: dict, overrides: dict[str, Any], seed: int) -> dict:
     from swarm_mj.world import World
 
     t0 = time.perf_counter()
-    try:
-        sweep = Sweep("", Path("."), base, list(overrides), [overrides], [seed], None)
-        config = point_config(sweep, overrides, seed)
-        world = World(config)
-        sampler = Sampler(world)
-        simulate(world, sampler)
-        metrics = world.scenario.final_metrics(world)
-        return {
-            "status": "ok",
-            "error": "",
-            "metrics": metrics,
-            "series": sampler.metrics_frame(),
-            "wall_seconds": time.perf_counter() - t0,
-            "sim_seconds": world.time,
-        }
-    except Exception as exc:  # noqa: BLE001 - a failed run is recorded, the sweep goes on
-        return {
-            "status": "failed",
-            "error": f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}",
-            "metrics": {},
-            "series": None,
-            "wall_seconds": time.perf_counter() - t0,
-            "sim_seconds": 0.0,
-        }
+    with mujoco_log.collect() as messages:
+        try:
+            sweep = Sweep("", Path("."), base, list(overrides), [overrides], [seed], None)
+            config = point_config(sweep, overrides, seed)
+            world = World(config)
+            sampler = Sampler(world)
+            simulate(world, sampler)
+            metrics = world.scenario.final_metrics(world)
+            return {
+                "status": "ok",
+                "error": "",
+                "metrics": metrics,
+                "series": sampler.metrics_frame(),
+                "wall_seconds": time.perf_counter() - t0,
+                "sim_seconds": world.time,
+                "mujoco_messages": list(messages),
+            }
+        except Exception as exc:  # noqa: BLE001 - a failed run is recorded, the sweep goes on
+            return {
+                "status": "failed",
+                "error": f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}",
+                "metrics": {},
+                "series": None,
+                "wall_seconds": time.perf_counter() - t0,
+                "sim_seconds": 0.0,
+                "mujoco_messages": list(messages),
+            }
 
 
 class Store:
