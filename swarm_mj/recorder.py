@@ -231,7 +231,7 @@ class Recorder:
         H = len(self._history)
         full = np.concatenate([np.asarray(self._history).reshape(H, len(self.names), 2), poses[:, :, :2]])
         # per sample the last TRAIL_SAMPLES positions, the first repeated where fewer exist yet:
-        # equal lengths make one array of strips, which Rerun converts 5x faster than a list
+        # equal lengths make one array of strips, which Rerun converts much faster than a ragged list
         window = np.clip(H + np.arange(T)[:, None] + np.arange(1 - TRAIL_SAMPLES, 1)[None, :], 0, None)  # (T, L)
         N = len(self.names)
         for a in range(0, T, TRAIL_CHUNK):  # one strip per robot and sample, robots in order

@@ -2,7 +2,7 @@
 robot), MP4 through mediapy with imageio-ffmpeg's ffmpeg.
 
 Shadows, reflections, skybox and multisampling are off by default: on a CPU (Mesa llvmpipe)
-they cost about 8x the frame time.
+they cost several times the frame time (see CHANGELOG.md).
 """
 
 from __future__ import annotations

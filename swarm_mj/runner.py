@@ -26,6 +26,7 @@ from tqdm import tqdm
 
 from swarm_mj import mujoco_log
 from swarm_mj.config import Config
+from swarm_mj.sensors import last_readings
 from swarm_mj.world import World
 
 
@@ -224,7 +225,7 @@ def _run_into(world: World, opts: RunOptions, tmp: Path, messages: list[str]) ->
 
             def on_sample(poses: np.ndarray, states: np.ndarray, metrics: dict[str, float]) -> None:
                 if recorder is not None:
-                    recorder.sample(world.time, poses, states, metrics, world.senses_now())
+                    recorder.sample(world.time, poses, states, metrics, last_readings(world.groups))
                     recorder.events(world.events[recorder.events_sent :])
                 show()
 

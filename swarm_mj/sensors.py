@@ -247,11 +247,17 @@ def readings(obs: Observation) -> dict[str, np.ndarray]:
     }
 
 
+def last_readings(groups) -> dict[str, dict[str, np.ndarray]]:
+    """The readings each group last acted on, by group label (groups not yet observed left out)."""
+    return {g.label: readings(g.last_obs) for g in groups if g.last_obs is not None}
+
+
 def proximity_mujoco(model: mujoco.MjModel, data: mujoco.MjData, sensor_ids: np.ndarray, cutoff: float) -> np.ndarray:
     """The same proximity readings from the MJCF's rangefinder sensors (MuJoCo's own rays).
 
     Evaluates every position sensor of the model once (kinematics, then mj_sensorPos); kept for
-    cross-checking the compiled casts (swarm_mj.geometry). ``sensor_ids``: (n, n_ir).
+    cross-checking the compiled casts (swarm_mj.geometry). ``sensor_ids``: (n, n_ir), e.g. a
+    group's ``rangefinders``.
     """
     saved = model.opt.disableflags
     model.opt.disableflags = saved & ~int(mujoco.mjtDisableBit.mjDSBL_SENSOR)

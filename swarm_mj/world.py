@@ -23,7 +23,6 @@ from swarm_mj.builder import build
 from swarm_mj.config import Config
 from swarm_mj.control import GRIP_NONE, GRIP_OK, Command, Observation
 from swarm_mj.geometry import Shapes
-from swarm_mj.sensors import proximity_mujoco, readings
 
 
 class World:
@@ -243,13 +242,3 @@ class World:
         """Tick for ``duration`` simulated seconds (rounded to whole control periods)."""
         for _ in range(round(duration / self.control_period)):
             self.tick()
-
-    # --- for checks and recordings ---------------------------------------------------------------
-
-    def proximity_mujoco(self, group: Group) -> np.ndarray:
-        """The group's proximity readings from MuJoCo's rangefinders (no noise), for checks."""
-        return proximity_mujoco(self.model, self.data, group.rangefinders, group.rtype.proximity_range)
-
-    def senses_now(self) -> dict[str, dict[str, np.ndarray]]:
-        """Last observation's sensor readings per group label (for recordings)."""
-        return {g.label: readings(g.last_obs) for g in self.groups if g.last_obs is not None}

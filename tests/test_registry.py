@@ -116,3 +116,21 @@ def test_scenario_kinds_run(kind):
     assert set(world.scenario.final_metrics(world)) >= keys
     if kind == "harvest_store":  # every robot reports a task, and storers started in the nest
         assert metrics["n_harvest"] + metrics["n_store"] == swarm["count"]
+
+
+def test_a_new_fidelity_level_is_one_class(monkeypatch):
+    """A level registered in fidelity.LEVELS is usable by name, with its own default step."""
+    from swarm_mj import fidelity
+
+    class FineFast(fidelity.Fast):
+        name = "fast-fine"
+        max_default_dt = 0.005
+
+    monkeypatch.setitem(fidelity.LEVELS, FineFast.name, FineFast())
+    data = scenario(fidelity="fast-fine", params={"left": 0.1, "right": 0.1})
+    config = validate(data)
+    assert config.run.physics_dt == pytest.approx(0.005) and config.run.substeps == 20
+    world = World(config)
+    world.run(1.0)
+    assert world.groups[0].level.name == "fast-fine"
+    assert world.poses()[0, 0] == pytest.approx(1.1, abs=0.01)  # 0.1 m/s for 1 s from x = 1.0

@@ -9,6 +9,7 @@ from conftest import drive, make_world
 
 from swarm_mj.config import validate
 from swarm_mj.control import Command
+from swarm_mj.sensors import proximity_mujoco
 from swarm_mj.world import World
 
 ROBOTS = ["footbot", "sbot"]
@@ -36,7 +37,11 @@ def test_wall_in_front(robot, fidelity):
     np.testing.assert_allclose(obs.proximity[0, front], expected, atol=0.002)
     np.testing.assert_allclose(obs.proximity[0, back], rt.proximity_range)
     # MuJoCo's own rangefinders agree
-    np.testing.assert_allclose(world.proximity_mujoco(world.groups[0])[0], obs.proximity[0], atol=1e-3)
+    np.testing.assert_allclose(_mujoco_rays(world, world.groups[0])[0], obs.proximity[0], atol=1e-3)
+
+
+def _mujoco_rays(world, group):
+    return proximity_mujoco(world.model, world.data, group.rangefinders, group.rtype.proximity_range)
 
 
 @pytest.mark.parametrize("robot", ROBOTS)
@@ -50,7 +55,7 @@ def test_proximity_matches_mujoco_rays_in_a_crowd(robot):
     world.run(5.0)
     g = world.groups[0]
     ours = world.observe(g).proximity
-    theirs = world.proximity_mujoco(g)
+    theirs = _mujoco_rays(world, g)
     assert (ours < g.rtype.proximity_range).sum() > 20, "the crowd should see plenty"
     # A sensor pressed into another body (contact penetration) reads 0 here; MuJoCo's ray starts
     # inside that body and sees through it. Those are compared separately.

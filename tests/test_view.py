@@ -24,20 +24,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from swarm_mj.cli import main
+from conftest import cli
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "runs" / "examples" / "footbots.toml"
 STARTUP_S = 120  # generous, only so that a broken viewer fails instead of hanging
 
 pytestmark = pytest.mark.skipif(sys.platform == "win32", reason="uses POSIX signals")
-
-
-def cli(*args: object) -> int:
-    with pytest.raises(SystemExit) as exc:
-        main([str(a) for a in args])
-    return exc.value.code
 
 
 def free_port() -> int:
