@@ -27,8 +27,8 @@ from typing import NamedTuple
 
 import numba
 import numpy as np
+from swarm_mj.controllers.behaviours import goal_with_avoidance_one, light_one, steer_one, wrap_one
 
-from controllers.behaviours import goal_with_avoidance_one, light_one, steer_one, wrap_one
 from swarm_mj.control import GRIP_NOTHING_IN_REACH, Command, Controller, Observation
 
 HARVEST, STORE = 0, 1
@@ -529,3 +529,17 @@ def _wait_s(i, best_y, white, light_grey, light, sense, params):
     else:  # nobody in sight: stay in the interface, turning slowly
         vl, vr = -0.2 * params.speed, 0.2 * params.speed
     return vl, vr, close
+
+
+class FixedAllocation(InterfaceDelay):
+    """The interface-delay state machine with a fixed allocation: ``n_store`` storers, no
+    switching (a Brutschy 2012 baseline)."""
+
+    PARAMS = {**InterfaceDelay.PARAMS, "mode": "fixed"}
+
+
+class SingleGroup(InterfaceDelay):
+    """The interface-delay state machine as one group: every robot does both subtasks and pays
+    c_s at the interface each time, never transferring (a Brutschy 2012 baseline)."""
+
+    PARAMS = {**InterfaceDelay.PARAMS, "mode": "single"}

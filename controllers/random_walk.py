@@ -5,16 +5,18 @@ probability per control step the robot turns to a new heading drawn uniformly wi
 from __future__ import annotations
 
 import numpy as np
+from swarm_mj.controllers.behaviours import goal_with_avoidance, random_walk_turns, steer, wrap
 
-from controllers.behaviours import goal_with_avoidance, random_walk_turns, steer, wrap
 from swarm_mj.control import Command, Controller, Observation
 
 
 class RandomWalk(Controller):
-    """Params:
-    speed: cruise speed, m/s (Pini 2013: 0.1).
-    turn_probability: chance per control step of a new heading (0.05).
-    max_turn_deg: the new heading lies within +- this of the current one (115).
+    """Random walk with obstacle avoidance (Pini 2013, Sect. 4.3).
+
+    Params:
+        speed: cruise speed, m/s (Pini 2013: 0.1).
+        turn_probability: chance per control step of a new heading (Pini 2013: 0.05).
+        max_turn_deg: the new heading lies within +- this of the current one, degrees (Pini 2013: 115).
     """
 
     STATES = ("walking",)

@@ -72,11 +72,13 @@ def machine() -> dict:
     return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(), "system": platform.system()}
 
 
-def _measure(case: Case, fidelity: str, quick: bool, queue) -> None:
+def _measure(case: Case, fidelity: str, quick: bool, queue, plugins: tuple[str, ...] = ()) -> None:
     from swarm_mj.recorder import Recorder
+    from swarm_mj.registry import load_plugins
     from swarm_mj.runner import Sampler, simulate
     from swarm_mj.world import World
 
+    load_plugins(list(plugins))
     config = case.config(fidelity)
     world = World(config)
     run = config.run
@@ -114,9 +116,14 @@ def _measure(case: Case, fidelity: str, quick: bool, queue) -> None:
 
 
 def run_bench(
-    names: list[str] | None = None, quick: bool = False, fidelities: tuple[str, ...] = tuple(LEVELS), progress=print
+    names: list[str] | None = None,
+    quick: bool = False,
+    fidelities: tuple[str, ...] = tuple(LEVELS),
+    progress=print,
+    plugins: list[str] = (),
 ) -> list[dict]:
-    """Run the selected cases (all by default), each in its own process; returns the results."""
+    """Run the selected cases (all by default), each in its own process (which loads ``plugins``
+    first); returns the results."""
     known = cases()
     for name in names or []:
         if name not in [c.name for c in known]:
@@ -129,7 +136,7 @@ def run_bench(
             continue
         for fidelity in fidelities:
             queue = ctx.Queue()
-            proc = ctx.Process(target=_measure, args=(case, fidelity, quick, queue))
+            proc = ctx.Process(target=_measure, args=(case, fidelity, quick, queue, tuple(plugins)))
             proc.start()
             result = _result(queue, proc, f"{case.name} ({fidelity})")
             result["machine"] = info

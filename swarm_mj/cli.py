@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import shutil
 import signal
@@ -12,6 +13,7 @@ from pathlib import Path
 
 from swarm_mj.config import ConfigError
 from swarm_mj.fidelity import LEVELS
+from swarm_mj.registry import PluginError, load_plugins
 
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
@@ -51,6 +53,18 @@ def _positive(text: str) -> float:
     return value
 
 
+def _plugin_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--plugin",
+        dest="plugins",
+        action="append",
+        default=[],
+        metavar="MODULE_OR_FILE",
+        help="load controllers and scenarios from a module or a .py file (its CONTROLLERS and SCENARIOS "
+        "dicts; repeatable)",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="swarm-mj", description="MuJoCo simulator for swarm robotics.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -82,6 +96,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--video-follow", metavar="ROBOT", help="follow this robot (e.g. footbot_003)")
     run.add_argument("--force", action="store_true", help="replace a non-empty output folder")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
+    _plugin_option(run)
 
     sweep = sub.add_parser("sweep", help="run a sweep of seeded runs on Dask, resumable")
     sweep.add_argument("sweep", type=Path, help="sweep TOML file")
@@ -98,6 +113,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="replace one grid entry, e.g. --grid 'swarm.0.params.m=[0, 8]' (repeatable)",
     )
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
+    _plugin_option(sweep)
 
     bench = sub.add_parser("bench", help="real-time factors and cost breakdown of the benchmark cases")
     bench.add_argument("--quick", action="store_true", help="shorter timed stretches")
@@ -110,6 +126,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="run only this case (repeatable): brutschy-18, pini-20, scale-18 ... scale-1000",
     )
     bench.add_argument("--fidelity", choices=list(LEVELS), action="append", help="only this fidelity level")
+    _plugin_option(bench)
+
+    listing = sub.add_parser("list", help="what scenario files can name: controllers, scenarios, presets, robots")
+    listing.add_argument("kind", nargs="?", choices=["controllers", "scenarios", "presets", "robots"])
+    listing.add_argument("--json", action="store_true", help="one JSON object: kind -> entries")
+    _plugin_option(listing)
 
     report = sub.add_parser("report", help="write a study's reproduction report from sweep outputs")
     report.add_argument("study", type=Path, help="the study's folder, e.g. runs/brutschy2012")
@@ -123,6 +145,20 @@ def build_parser() -> argparse.ArgumentParser:
     )
     view.add_argument("--web-port", type=int, default=9090, help="HTTP port of the web viewer (default 9090)")
     view.add_argument("--grpc-port", type=int, default=9876, help="gRPC port the recording is served on (default 9876)")
+
+    plan = sub.add_parser("plan", help="robots per task and period for time-constrained tasks (Khaluf & Rammig)")
+    plan.add_argument("tasks", type=Path, metavar="TASKS.toml", help="task file: swarm_size and [[task]] tables")
+    plan.add_argument("--json", action="store_true", help="one JSON object: periods, n_opt, robots, matrices")
+    plan.add_argument(
+        "--monte-carlo",
+        nargs="?",
+        const="file",
+        metavar="REPS",
+        help="also check the plan by Monte-Carlo, REPS repetitions (default: the file's monte_carlo.repetitions)",
+    )
+    plan.add_argument("--seed", help="Monte-Carlo seed (default: the file's monte_carlo.seed)")
+    plan.add_argument("--surplus", choices=["idle", "work"], help="robots beyond the plan: wait or draw a task too")
+    plan.add_argument("--figure", type=Path, help="write the Monte-Carlo's accomplished parts vs sizes as PNG")
     return parser
 
 
@@ -152,6 +188,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         quiet=args.quiet,
     )
     try:
+        load_plugins(args.plugins)
         config = load_config(args.scenario, overrides)
         summary = run(config, opts)
     except (ConfigError, OutputExists, ValueError, KeyError, FileNotFoundError) as exc:
@@ -176,7 +213,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         print(f"swarm-mj sweep: --workers {args.workers} must be >= 1", file=sys.stderr)
         return EXIT_USAGE
     try:
-        sweep = load_sweep(args.sweep, args.repetitions, args.grid)
+        load_plugins(args.plugins)
+        sweep = load_sweep(args.sweep, args.repetitions, args.grid, args.plugins)
         table = run_sweep(sweep, args.out, args.workers, args.scheduler, args.resume, args.quiet)
     except ConfigError as exc:
         print(f"swarm-mj sweep: {exc}", file=sys.stderr)
@@ -196,11 +234,16 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     from swarm_mj.bench import HEADER, machine, run_bench, scaling_exponent, write_json
 
+    try:
+        load_plugins(args.plugins)
+    except PluginError as exc:
+        print(f"swarm-mj bench: {exc}", file=sys.stderr)
+        return EXIT_USAGE
     info = machine()
     print(f"machine: {info['cpu']}, {info['cores']} cores, Python {info['python']}")
     print(HEADER)
     try:
-        results = run_bench(args.cases, args.quick, tuple(args.fidelity or LEVELS))
+        results = run_bench(args.cases, args.quick, tuple(args.fidelity or LEVELS), plugins=args.plugins)
     except ValueError as exc:
         print(f"swarm-mj bench: {exc}", file=sys.stderr)
         return EXIT_USAGE
@@ -214,6 +257,22 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.json:
         write_json(results, args.json)
         print(f"wrote {args.json}")
+    return 0
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    from swarm_mj.catalog import KINDS, catalog, format_catalog
+
+    try:
+        load_plugins(args.plugins)
+        found = catalog((args.kind,) if args.kind else KINDS)
+    except PluginError as exc:
+        print(f"swarm-mj list: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    if args.json:
+        print(json.dumps(found, indent=2, default=repr))
+    else:
+        print(format_catalog(found), end="")
     return 0
 
 
@@ -260,12 +319,46 @@ def cmd_view(args: argparse.Namespace) -> int:
     return serve_web(path, args.web_port, args.grpc_port)
 
 
+def cmd_plan(args: argparse.Namespace) -> int:
+    """Print a task file's allocation plan (swarm_mj.planner); --monte-carlo checks it (swarm_mj.plan_montecarlo)."""
+    import json
+
+    from swarm_mj.plan_file import PlanError, format_plan, load_plan_file, monte_carlo_settings
+    from swarm_mj.plan_montecarlo import format_monte_carlo, simulate_plan, write_figure
+
+    try:
+        tasks = load_plan_file(args.tasks)
+        settings = monte_carlo_settings(tasks, args.monte_carlo, args.seed, args.surplus, args.figure)
+        plan = tasks.plan()
+    except (PlanError, ValueError) as exc:
+        print(f"swarm-mj plan: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    result = None if settings is None else simulate_plan(plan, settings.repetitions, settings.seed, settings.surplus)
+    if result is not None and args.figure is not None:
+        write_figure(result, args.figure, tasks.names)
+    if args.json:
+        print(json.dumps(plan.as_dict() | ({} if result is None else {"monte_carlo": result.as_dict()})))
+        return 0
+    print(format_plan(plan, tasks.names, f" ({args.tasks})"))
+    if result is not None:
+        print("\n" + format_monte_carlo(result, tasks.names))
+    if args.figure is not None:
+        print(f"wrote {args.figure}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> None:
     signal.signal(signal.SIGTERM, _raise_interrupt)
     args = build_parser().parse_args(argv)
-    handler = {"run": cmd_run, "sweep": cmd_sweep, "bench": cmd_bench, "report": cmd_report, "view": cmd_view}[
-        args.command
-    ]
+    handler = {
+        "run": cmd_run,
+        "sweep": cmd_sweep,
+        "bench": cmd_bench,
+        "list": cmd_list,
+        "report": cmd_report,
+        "view": cmd_view,
+        "plan": cmd_plan,
+    }[args.command]
     sys.exit(handler(args))
 
 

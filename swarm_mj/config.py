@@ -16,11 +16,10 @@ from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator, model_validator
 
-import controllers
 from swarm_mj import arena as arena_mod
-from swarm_mj import scenarios
 from swarm_mj.control import Controller
 from swarm_mj.fidelity import LEVELS, Level, default_physics_dt
+from swarm_mj.registry import CONTROLLERS, SCENARIOS
 from swarm_mj.robots import OBJECTS, ROBOTS
 from swarm_mj.scenarios.base import Scenario
 
@@ -216,14 +215,14 @@ class SwarmConfig(_Strict):
     @field_validator("controller")
     @classmethod
     def _controller(cls, name: str) -> str:
-        return _known("controller", name, controllers.REGISTRY, "a controller")
+        return _known("controller", name, CONTROLLERS, "a controller")
 
     @field_validator("params")
     @classmethod
     def _params(cls, params: dict[str, Any], info: ValidationInfo) -> dict[str, Any]:
         """The controller's own check of its parameters (once its name and the count are valid)."""
         if "controller" in info.data and "count" in info.data:
-            controllers.REGISTRY[info.data["controller"]].check_params(params, info.data["count"])
+            CONTROLLERS[info.data["controller"]].check_params(params, info.data["count"])
         return params
 
     @model_validator(mode="after")
@@ -244,7 +243,7 @@ class SwarmConfig(_Strict):
 
     @property
     def controller_class(self) -> type[Controller]:
-        return controllers.REGISTRY[self.controller]
+        return CONTROLLERS[self.controller]
 
 
 class ScenarioConfig(BaseModel):
@@ -255,7 +254,7 @@ class ScenarioConfig(BaseModel):
 
     @model_validator(mode="after")
     def _check(self) -> ScenarioConfig:
-        _known("kind", self.kind, scenarios.REGISTRY, "a scenario kind")
+        _known("kind", self.kind, SCENARIOS, "a scenario kind")
         self.scenario_class.check_params(self.params)
         return self
 
@@ -265,7 +264,7 @@ class ScenarioConfig(BaseModel):
 
     @property
     def scenario_class(self) -> type[Scenario]:
-        return scenarios.REGISTRY[self.kind]
+        return SCENARIOS[self.kind]
 
 
 class Config(_Strict):

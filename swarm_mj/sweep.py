@@ -36,6 +36,7 @@ import pandas as pd
 
 from swarm_mj import mujoco_log
 from swarm_mj.config import Config, ConfigError, read_toml, set_dotted, validate
+from swarm_mj.registry import load_plugins, module_name
 from swarm_mj.runner import json_default
 
 SWEEP_KEYS = {"base", "repetitions", "metrics", "grid", "cases", "name"}
@@ -61,6 +62,7 @@ class Sweep:
     points: list[dict[str, Any]]
     seeds: list[int]
     metrics: list[str] | None
+    plugins: tuple[str, ...] = ()  # --plugin modules or files the base's names come from
 
     @property
     def runs(self) -> list[RunSpec]:
@@ -78,6 +80,7 @@ class Sweep:
             "points": self.points,
             "seeds": self.seeds,
             "metrics": self.metrics,
+            **({"plugins": list(self.plugins)} if self.plugins else {}),
         }
 
 
@@ -109,12 +112,16 @@ def _key_exists(config: Config, key: str) -> bool:
     return True
 
 
-def load_sweep(path: Path | str, repetitions: int | None = None, grid: list[str] = ()) -> Sweep:
+def load_sweep(
+    path: Path | str, repetitions: int | None = None, grid: list[str] = (), plugins: list[str] = ()
+) -> Sweep:
     """Read and check a sweep file; errors name the key and what is allowed.
 
     Args:
         repetitions: replaces the file's repetitions (e.g. fewer seeds than a paper's 100).
         grid: ``key=[v1, v2]`` assignments replacing (or adding) grid entries.
+        plugins: the plugins (already loaded here) whose names the base may use; every run
+            loads them too, on whichever worker it runs.
     """
     path = Path(path)
     data = read_toml(path)
@@ -174,7 +181,7 @@ def load_sweep(path: Path | str, repetitions: int | None = None, grid: list[str]
     metrics = data.get("metrics")
     if metrics is not None and (not isinstance(metrics, list) or not all(isinstance(m, str) for m in metrics)):
         raise SweepError(f"sweep {path}: metrics = {metrics!r} must be a list of metric names")
-    sweep = Sweep(data.get("name", path.stem), base_path, base, keys, points, seeds, metrics)
+    sweep = Sweep(data.get("name", path.stem), base_path, base, keys, points, seeds, metrics, tuple(plugins))
     for point in points:  # every point must be a valid scenario
         try:
             point_config(sweep, point, seeds[0])
@@ -193,10 +200,12 @@ def point_config(sweep: Sweep, overrides: dict[str, Any], seed: int) -> Config:
     return validate(data)
 
 
-def execute(base: dict, overrides: dict[str, Any], seed: int) -> dict:
+def execute(base: dict, overrides: dict[str, Any], seed: int, plugins: tuple[str, ...] = ()) -> dict:
     """One run, headless: returns its final metrics, metrics series, wall time, status.
 
-    This is the Dask task; it never raises: a failure is a result with its error.
+    This is the Dask task; it never raises: a failure is a result with its error. ``plugins``
+    are import names of plugin modules, importable where the task runs (files are uploaded to
+    the workers by ``run_sweep``).
     """
     from swarm_mj.runner import Sampler, simulate
     from swarm_mj.world import World
@@ -204,6 +213,7 @@ def execute(base: dict, overrides: dict[str, Any], seed: int) -> dict:
     t0 = time.perf_counter()
     with mujoco_log.collect() as messages:
         try:
+            load_plugins(list(plugins))
             sweep = Sweep("", Path("."), base, list(overrides), [overrides], [seed], None)
             config = point_config(sweep, overrides, seed)
             world = World(config)
@@ -344,11 +354,14 @@ def run_sweep(
         client = Client(cluster)
     failures = 0
     try:
+        plugins = _ship_plugins(client, sweep.plugins)
         bar = tqdm(
             total=len(sweep.runs), initial=len(sweep.runs) - len(todo), unit="run", disable=quiet, dynamic_ncols=True
         )
         futures = {
-            client.submit(execute, sweep.base, r.overrides, r.seed, pure=False, key=f"{sweep.name}-{r.run_id}"): r
+            client.submit(
+                execute, sweep.base, r.overrides, r.seed, plugins, pure=False, key=f"{sweep.name}-{r.run_id}"
+            ): r
             for r in todo
         }
         for future in as_completed(futures):
@@ -364,6 +377,16 @@ def run_sweep(
         if cluster is not None:
             cluster.close()
     return store.write_tables(sweep)
+
+
+def _ship_plugins(client, plugins: tuple[str, ...]) -> tuple[str, ...]:
+    """Upload plugin files to every worker (Dask's ``Client.upload_file``: present and future
+    workers get the file and import it); the import names the runs load. A plugin given as a
+    module name must be installed on the workers."""
+    for spec in plugins:
+        if spec.endswith(".py") or Path(spec).is_file():
+            client.upload_file(str(spec))
+    return tuple(module_name(spec) for spec in plugins)
 
 
 def _atomic_write(path: Path, text: str) -> None:

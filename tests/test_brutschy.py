@@ -5,8 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
-
-from controllers.interface_delay import (
+from swarm_mj.controllers.interface_delay import (
     BLACK_BELOW,
     STATES,
     WAIT_S,
@@ -14,6 +13,7 @@ from controllers.interface_delay import (
     cumulative_switch_probability,
     switch_probability,
 )
+
 from swarm_mj.config import load_config
 from swarm_mj.control import GRIP_NONE, Observation
 from swarm_mj.robots import robot_type

@@ -15,11 +15,14 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGES = ("swarm_mj", "controllers")
 #: Modules that hold a registry of names (the core must not import them).
-REGISTRIES = {"controllers", "swarm_mj.scenarios"}
+REGISTRIES = {"swarm_mj.registry"}
+#: Folders installed inside the package's namespace (pyproject.toml package-dir).
+INSTALLED_AS = {"controllers": "swarm_mj.controllers"}
 
 
 def _module_name(path: Path) -> str:
     parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    parts = INSTALLED_AS.get(parts[0], parts[0]).split(".") + parts[1:]
     return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
 
 
@@ -78,7 +81,7 @@ def _package_of(module: str) -> str:
     return module.rsplit(".", 1)[0]
 
 
-@pytest.mark.parametrize("module", sorted(m for m in GRAPH if m.startswith("swarm_mj")))
+@pytest.mark.parametrize("module", sorted(GRAPH))
 def test_no_import_cycle(module):
     for imported in sorted(GRAPH[module]):
         # a package's __init__ importing its own submodules is how a package is made
@@ -91,7 +94,8 @@ def test_no_import_cycle(module):
 def test_the_graph_is_real():
     """The reader sees the imports a test relies on (so the tests above cannot pass vacuously)."""
     assert "swarm_mj.builder" in GRAPH["swarm_mj.world"]
-    assert "swarm_mj.control" in GRAPH["controllers.interface_delay"]
+    assert "swarm_mj.control" in GRAPH["swarm_mj.controllers.interface_delay"]
+    assert "swarm_mj.registry" in GRAPH["swarm_mj.config"]
     assert "swarm_mj.world" not in GRAPH["swarm_mj.scenarios.base"]  # a TYPE_CHECKING import only
     assert _reaches("swarm_mj.world", "swarm_mj.fidelity") is not None
 

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 from conftest import scenario
 
-import controllers
-from swarm_mj import scenarios
+from swarm_mj import controllers, scenarios
 from swarm_mj.config import ConfigError, validate
 from swarm_mj.control import Controller
+from swarm_mj.registry import BUILT_IN, CONTROLLERS, SCENARIOS
 from swarm_mj.scenarios.base import Scenario
 from swarm_mj.world import World
 
@@ -31,25 +31,24 @@ def _classes_in(package, base: type) -> set[type]:
 
 
 def test_every_controller_class_is_registered():
-    registered = set(controllers.REGISTRY.values())
-    # a registered variant (e.g. fixed_allocation) counts for the class it specialises
-    covered = registered | {c for r in registered for c in r.__mro__}
     defined = _classes_in(controllers, Controller)
-    assert defined, "no controller classes found"
-    assert defined <= covered, f"defined but not registered: {sorted(c.__name__ for c in defined - covered)}"
-    for name, cls in controllers.REGISTRY.items():
+    assert len(defined) >= 5, "no controller classes found"
+    assert defined == set(CONTROLLERS.values()), "every controller module's class is registered, and only those"
+    assert all(e.origin == BUILT_IN for e in CONTROLLERS.entries.values())
+    for name, cls in CONTROLLERS.entries.items():
+        cls = cls.cls
         assert cls.__doc__, f"controller {name!r} has no docstring"
         assert all(isinstance(v, str) and v for v in cls.REPORTS.values()), f"{name}: REPORTS needs meanings"
 
 
 def test_every_scenario_class_is_registered():
     defined = _classes_in(scenarios, Scenario) | {Scenario}
-    assert defined == set(scenarios.REGISTRY.values())
+    assert defined == set(SCENARIOS.values())
 
 
 def test_reports_match_declarations():
     """A controller's report holds exactly the names it declares, one value per robot."""
-    for name in sorted(controllers.REGISTRY):
+    for name in sorted(CONTROLLERS):
         data = scenario(poses=None, count=3, start_zone="arena", size=(2.0, 2.0))
         data["swarm"][0]["controller"] = name
         world = World(validate(data))
@@ -60,7 +59,7 @@ def test_reports_match_declarations():
             assert np.shape(value) == (3,), (name, key)
 
 
-@pytest.mark.parametrize("name", sorted(controllers.REGISTRY))
+@pytest.mark.parametrize("name", sorted(CONTROLLERS))
 def test_controller_runs_resets_and_repeats(name):
     def run():
         data = scenario(poses=None, count=3, start_zone="arena", size=(2.0, 2.0))
@@ -101,7 +100,7 @@ KIND_SETUPS = {
 
 
 def test_every_scenario_kind_has_a_setup():
-    assert set(KIND_SETUPS) == set(scenarios.REGISTRY)
+    assert set(KIND_SETUPS) == set(SCENARIOS)
 
 
 @pytest.mark.parametrize("kind", sorted(KIND_SETUPS))

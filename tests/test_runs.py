@@ -1,12 +1,14 @@
-"""Every scenario and sweep file under runs/ loads, and every scenario steps at small N
+"""Every scenario, sweep and plan file under runs/ loads, and every scenario steps at small N
 (after mujoco_menagerie's model_test: a file that cannot run is a defect)."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import mujoco
 import pytest
+from conftest import cli
 
 from swarm_mj.config import load_config, read_toml
 from swarm_mj.sweep import load_sweep
@@ -15,7 +17,8 @@ from swarm_mj.world import World
 RUNS = Path(__file__).resolve().parent.parent / "runs"
 FILES = sorted(RUNS.rglob("*.toml"))
 SWEEPS = [p for p in FILES if "base" in read_toml(p)]
-SCENARIOS = [p for p in FILES if p not in SWEEPS]
+PLANS = [p for p in FILES if "task" in read_toml(p)]  # task files of `swarm-mj plan`
+SCENARIOS = [p for p in FILES if p not in SWEEPS and p not in PLANS]
 
 
 def test_there_are_runs():
@@ -40,3 +43,9 @@ def test_scenario_steps_at_small_n(path):
 def test_sweep_file_expands(path):
     sweep = load_sweep(path)
     assert sweep.runs and len({r.run_id for r in sweep.runs}) == len(sweep.runs)
+
+
+@pytest.mark.parametrize("path", PLANS, ids=lambda p: str(p.relative_to(RUNS)))
+def test_plan_file_plans(path, capsys):
+    assert cli("plan", path, "--json") == 0
+    assert json.loads(capsys.readouterr().out)["n_opt"]

@@ -1,12 +1,5 @@
-"""Scenario kinds. ``REGISTRY`` maps the ``[scenario] kind`` of scenario files to classes."""
+"""Scenario kinds: the environment's side of an experiment (``base.Scenario``) and the studies'.
 
-from __future__ import annotations
-
-from swarm_mj.scenarios.base import Scenario
-from swarm_mj.scenarios.harvest_store import HarvestStore
-
-REGISTRY: dict[str, type[Scenario]] = {
-    "free": Scenario,
-    "harvest_store": HarvestStore,
-}
-
+Each kind is registered by name as an entry point of the group ``swarm_mj.scenarios`` in
+pyproject.toml, the way any other package registers its own (see ``swarm_mj.registry``).
+"""

@@ -25,8 +25,12 @@ if TYPE_CHECKING:
 
 
 class Scenario:
-    """Base scenario: nothing happens; metrics say how many robots hold an object and how spread
-    out the swarm is. ``PARAMS`` lists the accepted parameters and their defaults."""
+    """Base scenario ("free"): nothing happens; metrics say how many robots hold an object and how
+    spread out the swarm is.
+
+    Subclasses set ``PARAMS`` (the accepted parameters and their defaults, described in a
+    ``Params:`` docstring section) and override the phases they need.
+    """
 
     PARAMS: dict[str, Any] = {}
 

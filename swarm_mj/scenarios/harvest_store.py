@@ -36,17 +36,32 @@ def mean_absolute_error(ratios: np.ndarray, r_opt: float) -> float:
 
 
 class HarvestStore(Scenario):
+    """Brutschy 2012's harvest-and-store task at a task interface.
+
+    Params:
+        objects: "abstract" (a flag per robot, as in the paper's simulation) or "physical".
+        r_opt: the optimal allocation ratio R_opt for the MAE (Eq. 6).
+        transfer_time: s a transfer takes.
+        transfer_reach: m, centre distance of giver and taker.
+        interface_margin: m, transfers happen in the interface grown by this much.
+        interface_move_time: s, when the interface moves (Fig. 13); none: never.
+        interface_move_to: m, the harvest length after the move.
+        r_opt_after: R_opt after the move.
+        switch_window: s, the S_dt window (S_2min).
+        ratio_period: s between samples of R for the MAE (the paper's 5 s).
+    """
+
     PARAMS: dict[str, Any] = {
-        "objects": "abstract",  # or "physical"
-        "r_opt": 0.67,  # optimal allocation ratio for the MAE (Eq. 6)
-        "transfer_time": 2.0,  # s a transfer takes
-        "transfer_reach": 0.2,  # m, centre distance of giver and taker
-        "interface_margin": 0.15,  # m: transfers happen in the interface grown by this much
-        "interface_move_time": None,  # s: move the interface then (Fig. 13)
-        "interface_move_to": 1.5,  # m: the new harvest length
-        "r_opt_after": 0.67,  # R_opt after the move
-        "switch_window": 120.0,  # s, the S_dt window (S_2min)
-        "ratio_period": 5.0,  # s between samples of R for the MAE (the paper's 5 s)
+        "objects": "abstract",
+        "r_opt": 0.67,
+        "transfer_time": 2.0,
+        "transfer_reach": 0.2,
+        "interface_margin": 0.15,
+        "interface_move_time": None,
+        "interface_move_to": 1.5,
+        "r_opt_after": 0.67,
+        "switch_window": 120.0,
+        "ratio_period": 5.0,
     }
 
     @classmethod
