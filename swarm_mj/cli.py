@@ -15,6 +15,7 @@ from swarm_mj.config import ConfigError
 from swarm_mj.fidelity import LEVELS
 from swarm_mj.registry import PluginError, load_plugins
 
+EXIT_FAILED = 1
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
 
@@ -168,7 +169,7 @@ def _raise_interrupt(signum, frame):  # noqa: ARG001
 
 def cmd_run(args: argparse.Namespace) -> int:
     from swarm_mj.config import load_config
-    from swarm_mj.runner import OutputExists, RunOptions, run
+    from swarm_mj.runner import OutputExists, RunFailed, RunOptions, run
 
     overrides = list(args.overrides)
     if args.seed is not None:
@@ -195,6 +196,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         print(f"swarm-mj run: {message}", file=sys.stderr)
         return EXIT_USAGE
+    except RunFailed as exc:
+        print(f"swarm-mj run: {exc}", file=sys.stderr)
+        return EXIT_FAILED
     except KeyboardInterrupt:
         print(f"swarm-mj run: interrupted; no output written to {args.out}", file=sys.stderr)
         return EXIT_INTERRUPTED

@@ -26,12 +26,18 @@ from tqdm import tqdm
 
 from swarm_mj import mujoco_log
 from swarm_mj.config import Config
+from swarm_mj.physics_check import PhysicsError, check_bodies
 from swarm_mj.sensors import last_readings
 from swarm_mj.world import World
 
 
 class OutputExists(ValueError):
     """The output folder exists and is not empty (and --force was not given)."""
+
+
+class RunFailed(RuntimeError):
+    """The physics failed during the run; its outputs up to the last good sample are written,
+    with ``status = "failed"`` and the reason in summary.json."""
 
 
 @dataclass
@@ -132,7 +138,9 @@ def simulate(
     duration: float | None = None,
 ) -> None:
     """Run ``world`` for ``duration`` simulated seconds (default: the scenario's) from where it
-    is, sampling every sample period, at the start and at the end.
+    is, sampling every sample period, at the start and at the end. A ``PhysicsError`` (MuJoCo's
+    warnings, non-finite state after a tick; a body where it cannot be at a sample) ends it: what
+    was sampled before is all good.
 
     The one control loop of ``swarm-mj run``, ``sweep`` and ``bench``. With ``world.timer`` set,
     sampling and ``on_sample`` are timed as the "recording" phase.
@@ -147,6 +155,7 @@ def simulate(
 
     def take_sample() -> None:
         t0 = time.perf_counter()
+        check_bodies(world)
         values = sampler.sample()
         if on_sample is not None:
             on_sample(*values)
@@ -178,6 +187,8 @@ def summarize(config: Config, world: World, wall: float, mujoco_messages: list[s
         "wall_seconds": wall,
         "real_time_factor": world.time / wall if wall > 0 else float("inf"),
         "physics_steps": world.physics_steps,
+        "status": "ok",
+        "error": "",
         "mujoco_messages": mujoco_messages,
         "metrics": world.scenario.final_metrics(world),
     }
@@ -201,6 +212,8 @@ def run(config: Config, opts: RunOptions) -> dict:
         except BaseException:
             shutil.rmtree(tmp, ignore_errors=True)
             raise
+    if summary["status"] != "ok":
+        raise RunFailed(f"{summary['error']} (outputs up to the last good sample in {out})")
     return summary
 
 
@@ -229,7 +242,11 @@ def _run_into(world: World, opts: RunOptions, tmp: Path, messages: list[str]) ->
                     recorder.events(world.events[recorder.events_sent :])
                 show()
 
-            simulate(world, sampler, on_sample, None if video is None else video.capture)
+            try:
+                simulate(world, sampler, on_sample, None if video is None else video.capture)
+                failure = ""
+            except PhysicsError as exc:
+                failure = str(exc)
         sampler.metrics_frame().to_csv(tmp / "metrics.csv", index=False)
         pq.write_table(sampler.trajectories(), tmp / "trajectories.parquet")
         pd.DataFrame(world.events, columns=["t", "robot", "kind", "detail"]).to_csv(tmp / "events.csv", index=False)
@@ -247,6 +264,8 @@ def _run_into(world: World, opts: RunOptions, tmp: Path, messages: list[str]) ->
                 pass
         raise
     summary = summarize(world.config, world, time.perf_counter() - t0, messages)  # recording included
+    if failure:  # the final state is not to be trusted: the last good sample's metrics instead
+        summary.update(status="failed", error=failure, metrics=sampler.metrics[-1] if sampler.metrics else {})
     (tmp / "summary.json").write_text(json.dumps(summary, indent=2, default=json_default) + "\n")
     return summary
 

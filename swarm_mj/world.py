@@ -23,6 +23,7 @@ from swarm_mj.builder import build
 from swarm_mj.config import Config
 from swarm_mj.control import GRIP_NONE, GRIP_OK, Command, Observation
 from swarm_mj.geometry import Shapes
+from swarm_mj.physics_check import check_step
 
 
 class World:
@@ -220,10 +221,13 @@ class World:
         group.command = cmd
 
     def advance(self) -> None:
-        """Physics phase: ``substeps`` calls of mj_step, in C."""
+        """Physics phase: ``substeps`` calls of mj_step, in C; PhysicsError if MuJoCo warned or the
+        state is not finite (``swarm_mj.physics_check``)."""
+        t_start = self.time
         mujoco.mj_step(self.model, self.data, self.substeps)
         self.physics_steps += self.substeps
         self.ticks += 1
+        check_step(self, t_start)
 
     def tick(self) -> None:
         """Advance one control period."""

@@ -3,14 +3,22 @@ throw-away models folder for bad-model tests."""
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
-from swarm_mj import robots
+from swarm_mj import registry, robots
 from swarm_mj.cli import main
 from swarm_mj.config import validate
 from swarm_mj.control import Command
+from swarm_mj.registry import CONTROLLERS, SCENARIOS
 from swarm_mj.world import World
+
+#: The repository, and the tests' data files.
+ROOT = Path(__file__).resolve().parent.parent
+DATA = ROOT / "tests" / "data"
 
 ROBOT_FIDELITY = [("footbot", "full"), ("footbot", "fast"), ("sbot", "full"), ("sbot", "fast")]
 
@@ -91,3 +99,16 @@ def model_dir(monkeypatch, tmp_path):
     robots.robot_type.cache_clear()
     yield add
     robots.robot_type.cache_clear()
+
+
+@pytest.fixture(autouse=True)
+def clean_registry():
+    """Every test sees the registries as installed: plugins a test loads (``--plugin`` in this
+    process) are forgotten after it, their modules dropped from ``sys.modules``."""
+    saved = dict(CONTROLLERS.entries), dict(SCENARIOS.entries), dict(registry._loaded)
+    yield
+    for name in set(registry._loaded.values()) - set(saved[2].values()):
+        sys.modules.pop(name, None)
+    CONTROLLERS._entries, SCENARIOS._entries = saved[0], saved[1]
+    registry._loaded.clear()
+    registry._loaded.update(saved[2])

@@ -17,7 +17,6 @@ import pandas as pd
 import pytest
 from conftest import cli
 
-from swarm_mj import registry
 from swarm_mj.registry import CONTROLLERS, SCENARIOS
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -32,18 +31,6 @@ def readme_example(name: str) -> str:
 
 
 @pytest.fixture
-def clean_registry():
-    """Registries and loaded plugins as they were before the test (plugins are process-wide)."""
-    saved = dict(CONTROLLERS.entries), dict(SCENARIOS.entries), dict(registry._loaded)
-    yield
-    for name in set(registry._loaded.values()) - set(saved[2].values()):
-        sys.modules.pop(name, None)
-    CONTROLLERS._entries, SCENARIOS._entries = saved[0], saved[1]
-    registry._loaded.clear()
-    registry._loaded.update(saved[2])
-
-
-@pytest.fixture
 def example(tmp_path) -> Path:
     folder = tmp_path / "mine"
     folder.mkdir()
@@ -52,7 +39,7 @@ def example(tmp_path) -> Path:
     return folder
 
 
-def test_readme_example_as_a_plugin_file_and_as_an_installed_package(example, tmp_path, clean_registry):
+def test_readme_example_as_a_plugin_file_and_as_an_installed_package(example, tmp_path):
     plugin_out, package_out = tmp_path / "plugin", tmp_path / "package"
     assert cli("run", example / "light.toml", "--plugin", example / "light_follower.py", "--out", plugin_out,
                "--quiet") == 0  # fmt: skip
@@ -109,7 +96,7 @@ PLUGIN_ERRORS = {
 
 
 @pytest.mark.parametrize("name", sorted(PLUGIN_ERRORS))
-def test_bad_plugins_exit_2_naming_the_plugin(name, example, tmp_path, capsys, clean_registry):
+def test_bad_plugins_exit_2_naming_the_plugin(name, example, tmp_path, capsys):
     text, message = PLUGIN_ERRORS[name]
     plugin = tmp_path / name
     plugin.write_text(text)
@@ -120,7 +107,7 @@ def test_bad_plugins_exit_2_naming_the_plugin(name, example, tmp_path, capsys, c
     assert not out.exists() and not list(tmp_path.glob(".out*"))
 
 
-def test_a_missing_plugin_exits_2(example, tmp_path, capsys, clean_registry):
+def test_a_missing_plugin_exits_2(example, tmp_path, capsys):
     assert cli("run", example / "light.toml", "--plugin", "no_such_module_xyz", "--out", tmp_path / "o") == 2
     assert "plugin no_such_module_xyz: cannot import it" in capsys.readouterr().err
     assert cli("run", example / "light.toml", "--plugin", tmp_path / "gone.py", "--out", tmp_path / "o") == 2
@@ -153,7 +140,7 @@ def _sweep_files(example: Path) -> Path:
     return sweep
 
 
-def test_sweep_with_a_plugin_on_a_local_cluster(example, tmp_path, clean_registry):
+def test_sweep_with_a_plugin_on_a_local_cluster(example, tmp_path):
     out = tmp_path / "sweep"
     assert cli("sweep", _sweep_files(example), "--plugin", example / "light_follower.py", "--out", out,
                "--workers", "2", "--quiet") == 0  # fmt: skip
@@ -168,7 +155,7 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def test_sweep_with_a_plugin_on_a_scheduler_and_worker(example, tmp_path, clean_registry):
+def test_sweep_with_a_plugin_on_a_scheduler_and_worker(example, tmp_path):
     """The worker runs in another folder and never sees the plugin's file: Dask ships it."""
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
