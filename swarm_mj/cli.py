@@ -69,7 +69,12 @@ def _plugin_option(parser: argparse.ArgumentParser) -> None:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="swarm-mj", description="MuJoCo simulator for swarm robotics.")
     sub = parser.add_subparsers(dest="command", required=True)
+    for add in (_run_parser, _sweep_parser, _bench_parser, _list_parser, _report_parser, _view_parser, _plan_parser):
+        add(sub)
+    return parser
 
+
+def _run_parser(sub) -> None:
     run = sub.add_parser("run", help="run one scenario file and write its outputs to a folder")
     run.add_argument("scenario", type=Path, help="scenario TOML file")
     run.add_argument("--out", type=Path, required=True, help="output folder (must not exist or be empty)")
@@ -99,6 +104,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     _plugin_option(run)
 
+
+def _sweep_parser(sub) -> None:
     sweep = sub.add_parser("sweep", help="run a sweep of seeded runs on Dask, resumable")
     sweep.add_argument("sweep", type=Path, help="sweep TOML file")
     sweep.add_argument("--out", type=Path, required=True, help="results folder")
@@ -116,6 +123,8 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
     _plugin_option(sweep)
 
+
+def _bench_parser(sub) -> None:
     bench = sub.add_parser("bench", help="real-time factors and cost breakdown of the benchmark cases")
     bench.add_argument("--quick", action="store_true", help="shorter timed stretches")
     bench.add_argument("--json", type=Path, help="also write the results as JSON")
@@ -129,16 +138,22 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--fidelity", choices=list(LEVELS), action="append", help="only this fidelity level")
     _plugin_option(bench)
 
+
+def _list_parser(sub) -> None:
     listing = sub.add_parser("list", help="what scenario files can name: controllers, scenarios, presets, robots")
     listing.add_argument("kind", nargs="?", choices=["controllers", "scenarios", "presets", "robots"])
     listing.add_argument("--json", action="store_true", help="one JSON object: kind -> entries")
     _plugin_option(listing)
 
+
+def _report_parser(sub) -> None:
     report = sub.add_parser("report", help="write a study's reproduction report from sweep outputs")
     report.add_argument("study", type=Path, help="the study's folder, e.g. runs/brutschy2012")
     report.add_argument("--from", dest="outputs", type=Path, nargs="+", required=True, help="sweep output folders")
     report.add_argument("--figures", type=Path, help="where the PNG figures go (default: FIRST_OUTPUT/../figures)")
 
+
+def _view_parser(sub) -> None:
     view = sub.add_parser("view", help="open a recording in the Rerun viewer")
     view.add_argument("recording", type=Path)
     view.add_argument(
@@ -147,6 +162,8 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument("--web-port", type=int, default=9090, help="HTTP port of the web viewer (default 9090)")
     view.add_argument("--grpc-port", type=int, default=9876, help="gRPC port the recording is served on (default 9876)")
 
+
+def _plan_parser(sub) -> None:
     plan = sub.add_parser("plan", help="robots per task and period for time-constrained tasks (Khaluf & Rammig)")
     plan.add_argument("tasks", type=Path, metavar="TASKS.toml", help="task file: swarm_size and [[task]] tables")
     plan.add_argument("--json", action="store_true", help="one JSON object: periods, n_opt, robots, matrices")
@@ -160,7 +177,6 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--seed", help="Monte-Carlo seed (default: the file's monte_carlo.seed)")
     plan.add_argument("--surplus", choices=["idle", "work"], help="robots beyond the plan: wait or draw a task too")
     plan.add_argument("--figure", type=Path, help="write the Monte-Carlo's accomplished parts vs sizes as PNG")
-    return parser
 
 
 def _raise_interrupt(signum, frame):  # noqa: ARG001
