@@ -141,8 +141,10 @@ def load_sweep(
         close = difflib.get_close_matches(key, SWEEP_KEYS, n=1)
         hint = f"; did you mean {close[0]!r}?" if close else ""
         raise SweepError(f"sweep {path}: unknown key {key!r}{hint} (allowed: {', '.join(sorted(SWEEP_KEYS))})")
-    if "base" not in data:
-        raise SweepError(f'sweep {path}: needs base = "scenario.toml"')
+    if not isinstance(data.get("base"), str) or not data["base"]:
+        raise SweepError(f'sweep {path}: needs base = "scenario.toml" (got {data.get("base")!r})')
+    if not isinstance(data.get("name", ""), str):
+        raise SweepError(f"sweep {path}: name = {data['name']!r} must be a string")
     base_path = (path.parent / data["base"]).resolve()
     base = read_toml(base_path)
     try:
@@ -167,6 +169,8 @@ def load_sweep(
         if not _key_exists(base_config, key):
             raise SweepError(f"sweep {path}: grid key {key!r} does not exist in the scenario {base_path.name}")
     cases = data.get("cases", [{}]) or [{}]
+    if not isinstance(cases, list) or not all(isinstance(c, dict) for c in cases):
+        raise SweepError(f"sweep {path}: cases = {cases!r} must be a list of tables ([[cases]])")
     for i, case in enumerate(cases):
         for key in case:
             if key != "name" and not _key_exists(base_config, key):
