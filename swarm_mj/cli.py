@@ -13,6 +13,7 @@ from pathlib import Path
 
 from swarm_mj.config import ConfigError
 from swarm_mj.fidelity import LEVELS
+from swarm_mj.outlock import OutputBusy
 from swarm_mj.registry import PluginError, load_plugins
 
 EXIT_FAILED = 1
@@ -236,7 +237,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         load_plugins(args.plugins)
         sweep = load_sweep(args.sweep, args.repetitions, args.grid, args.plugins)
         table = run_sweep(sweep, args.out, args.workers, args.scheduler, args.resume, args.quiet)
-    except ConfigError as exc:
+    except (ConfigError, PluginError, OutputBusy) as exc:
         print(f"swarm-mj sweep: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:

@@ -26,6 +26,7 @@ from tqdm import tqdm
 
 from swarm_mj import mujoco_log
 from swarm_mj.config import Config
+from swarm_mj.outlock import output_lock
 from swarm_mj.physics_check import PhysicsError, check_bodies
 from swarm_mj.sensors import last_readings
 from swarm_mj.world import World
@@ -197,8 +198,8 @@ def summarize(config: Config, world: World, wall: float, mujoco_messages: list[s
 def run(config: Config, opts: RunOptions) -> dict:
     """Run ``config`` and write its outputs to ``opts.out``; returns the summary."""
     out = Path(opts.out)
-    check_output_dir(out, opts.force)
-    with mujoco_log.collect() as messages:
+    with output_lock(out), mujoco_log.collect() as messages:
+        check_output_dir(out, opts.force)
         world = World(config)  # configuration errors surface before anything is written
         out.parent.mkdir(parents=True, exist_ok=True)
         tmp = out.parent / f".{out.name}.partial-{os.getpid()}"

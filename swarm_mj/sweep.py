@@ -36,6 +36,7 @@ import pandas as pd
 
 from swarm_mj import mujoco_log
 from swarm_mj.config import Config, ConfigError, read_toml, set_dotted, validate
+from swarm_mj.outlock import output_lock
 from swarm_mj.registry import load_plugins, module_name
 from swarm_mj.runner import json_default
 
@@ -340,7 +341,15 @@ def run_sweep(
     resume: bool = False,
     quiet: bool = False,
 ) -> pd.DataFrame:
-    """Run every missing run of ``sweep`` on Dask and write the results store into ``out``."""
+    """Run every missing run of ``sweep`` on Dask and write the results store into ``out`` (one
+    process per results folder: ``swarm_mj.outlock``)."""
+    with output_lock(Path(out)):
+        return _run_sweep(sweep, out, workers, scheduler, resume, quiet)
+
+
+def _run_sweep(
+    sweep: Sweep, out: Path, workers: int | None, scheduler: str | None, resume: bool, quiet: bool
+) -> pd.DataFrame:
     from dask.distributed import Client, LocalCluster, as_completed
     from tqdm import tqdm
 

@@ -209,3 +209,12 @@ def test_sweep_with_a_plugin_on_a_scheduler_and_worker(example, tmp_path):
                 p.wait(timeout=20)
             except subprocess.TimeoutExpired:
                 p.kill()
+
+
+def test_a_sweep_with_a_bad_plugin_exits_2(example, tmp_path, capsys):
+    plugin = tmp_path / "raises.py"
+    plugin.write_text("raise RuntimeError('broken')\n")
+    out = tmp_path / "sweep"
+    assert cli("sweep", _sweep_files(example), "--plugin", plugin, "--out", out, "--quiet") == 2
+    assert "raises.py: importing it failed: RuntimeError: broken" in capsys.readouterr().err
+    assert not out.exists()

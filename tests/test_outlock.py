@@ -1,0 +1,60 @@
+"""Two processes given the same --out: the second refuses at once, the first is undisturbed; a
+lock left by a killed process is taken over."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+
+import pytest
+from conftest import ROOT, cli
+
+from swarm_mj.outlock import OutputBusy, lock_path, output_lock
+
+SCENARIO = ROOT / "runs" / "examples" / "footbots.toml"
+
+
+def test_a_second_run_on_the_same_out_refuses_and_the_first_finishes(tmp_path, capsys):
+    out = tmp_path / "out"
+    first = subprocess.Popen(
+        [sys.executable, "-m", "swarm_mj.cli", "run", str(SCENARIO), "--out", str(out), "--quiet",
+         "--duration", "20", "--set", "swarm.0.fidelity=fast"],
+        cwd=ROOT, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        deadline = time.monotonic() + 120
+        while not lock_path(out).exists():
+            assert first.poll() is None, first.stderr.read()
+            assert time.monotonic() < deadline, "the first run never took its lock"
+            time.sleep(0.05)
+        assert cli("run", SCENARIO, "--out", out, "--quiet", "--force") == 2
+        err = capsys.readouterr().err
+        assert f"output folder {out} is in use by another swarm-mj process (pid {first.pid})" in err
+        assert cli("sweep", ROOT / "tests" / "data" / "tiny_sweep.toml", "--out", out, "--quiet") == 2
+        assert f"pid {first.pid}" in capsys.readouterr().err
+    finally:
+        assert first.wait(timeout=300) == 0, first.stderr.read()
+    assert json.loads((out / "summary.json").read_text())["sim_seconds"] == pytest.approx(20.0)
+    assert not lock_path(out).exists()
+
+
+def test_a_dead_owners_lock_is_taken_over(tmp_path):
+    out = tmp_path / "out"
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    lock_path(out).write_text(f"{dead.pid}\n")
+    with output_lock(out):
+        assert lock_path(out).read_text().strip() == str(os.getpid())
+    assert not lock_path(out).exists()
+
+
+def test_a_live_owners_lock_refuses(tmp_path):
+    out = tmp_path / "out"
+    with output_lock(out):
+        lock_path(out).write_text(f"{os.getppid()}\n")  # pretend our parent holds it
+        with pytest.raises(OutputBusy, match=f"pid {os.getppid()}"):
+            with output_lock(out):
+                pass
