@@ -56,6 +56,9 @@ def test_one_worker_gives_the_same_table(local, tmp_path):
     pd.testing.assert_frame_equal(
         _comparable(pd.read_parquet(out / "runs.parquet")), _comparable(pd.read_parquet(local / "runs.parquet"))
     )
+    # each run's series is the same file, byte for byte, whichever worker computed it
+    for path in sorted((local / "series").glob("*.parquet")):
+        assert (out / "series" / path.name).read_bytes() == path.read_bytes(), path.name
 
 
 def test_killed_sweep_resumes_without_redoing_finished_runs(tmp_path):
