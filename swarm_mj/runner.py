@@ -7,6 +7,7 @@ an earlier result only with a complete one.
 
 from __future__ import annotations
 
+import glob
 import json
 import os
 import shutil
@@ -202,7 +203,8 @@ def run(config: Config, opts: RunOptions) -> dict:
         check_output_dir(out, opts.force)
         world = World(config)  # configuration errors surface before anything is written
         out.parent.mkdir(parents=True, exist_ok=True)
-        tmp = out.parent / f".{out.name}.partial-{os.getpid()}"
+        _remove_stale_scratch(out)
+        tmp = scratch_dir(out, os.getpid())
         shutil.rmtree(tmp, ignore_errors=True)
         tmp.mkdir()
         try:
@@ -216,6 +218,19 @@ def run(config: Config, opts: RunOptions) -> dict:
     if summary["status"] != "ok":
         raise RunFailed(f"{summary['error']} (outputs up to the last good sample in {out})")
     return summary
+
+
+def scratch_dir(out: Path, pid: int) -> Path:
+    """Where process ``pid`` writes the outputs of ``out`` until the run is complete."""
+    return out.parent / f".{out.name}.partial-{pid}"
+
+
+def _remove_stale_scratch(out: Path) -> None:
+    """Remove the scratch folders of earlier runs on ``out`` that were killed (we hold its lock,
+    so no live run writes there), and say so on stderr."""
+    for path in sorted(out.parent.glob(f".{glob.escape(out.name)}.partial-*")):
+        shutil.rmtree(path, ignore_errors=True)
+        print(f"swarm-mj run: removed {path}, left by an earlier run on {out} that was killed", file=sys.stderr)
 
 
 def _run_into(world: World, opts: RunOptions, tmp: Path, messages: list[str]) -> dict:

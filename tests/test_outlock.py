@@ -58,3 +58,26 @@ def test_a_live_owners_lock_refuses(tmp_path):
         with pytest.raises(OutputBusy, match=f"pid {os.getppid()}"):
             with output_lock(out):
                 pass
+
+
+def test_a_killed_recording_run_leaves_no_dir_and_its_scratch_is_removed_next_time(tmp_path, capsys):
+    import signal
+
+    out = tmp_path / "out"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "swarm_mj.cli", "run", str(SCENARIO), "--out", str(out), "--quiet", "--record",
+         "--duration", "600", "--set", "swarm.0.fidelity=fast"],
+        cwd=ROOT, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    scratch = tmp_path / f".out.partial-{proc.pid}"
+    deadline = time.monotonic() + 120
+    while not (scratch / "recording.rrd").exists():
+        assert proc.poll() is None and time.monotonic() < deadline, "the run never started recording"
+        time.sleep(0.05)
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert not out.exists() and scratch.exists() and lock_path(out).exists()
+    assert cli("run", SCENARIO, "--out", out, "--quiet", "--duration", "2") == 0
+    assert f"removed {scratch}" in capsys.readouterr().err
+    assert not scratch.exists() and not lock_path(out).exists() and (out / "summary.json").exists()
