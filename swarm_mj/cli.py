@@ -91,6 +91,9 @@ def _run_parser(sub) -> None:
     )
     run.add_argument("--record", action="store_true", help="write recording.rrd for the Rerun viewer")
     run.add_argument("--record-senses", action="store_true", help="also record every robot's sensor readings")
+    run.add_argument(
+        "--record-flush", type=_positive, default=10.0, metavar="S", help="write the recording to disk every S wall s"
+    )
     run.add_argument("--video", action="store_true", help="write video.mp4 (headless)")
     run.add_argument(
         "--video-fps",
@@ -197,6 +200,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         out=args.out,
         record=args.record or args.record_senses,
         record_senses=args.record_senses,
+        record_flush=args.record_flush,
         video=args.video,
         video_fps=args.video_fps,
         video_size=args.video_size,

@@ -19,6 +19,7 @@ Samples are buffered and sent in batches with ``send_columns`` on the ``sim_time
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import numpy as np
@@ -31,6 +32,8 @@ from swarm_mj.world import World
 TIMELINE = "sim_time"
 TRAIL_SAMPLES = 30
 FLUSH_SAMPLES = 200
+#: Wall seconds between flushes to disk at the most (``--record-flush``).
+FLUSH_SECONDS = 10.0
 #: Samples per send of the trails (one strip per robot and sample): bounds the batch's memory.
 TRAIL_CHUNK = 20
 
@@ -71,12 +74,22 @@ class Recorder:
 
     Args:
         world: the world being run (its static geometry is logged at once).
-        path: the .rrd file.
+        path: the .rrd file (written as the run goes: every FLUSH_SAMPLES samples or every
+            ``flush_seconds`` of wall time, whichever comes first).
         senses: also record each robot's sensor readings.
     """
 
-    def __init__(self, world: World, path: Path, senses: bool = False, with_video: bool = False):
+    def __init__(
+        self,
+        world: World,
+        path: Path,
+        senses: bool = False,
+        with_video: bool = False,
+        flush_seconds: float = FLUSH_SECONDS,
+    ):
         self.world = world
+        self.flush_seconds = flush_seconds
+        self._flushed_at = time.monotonic()
         self.senses = senses
         self.rec = rr.RecordingStream("swarm_mj", recording_id=f"seed-{world.seed}")
         self.rec.save(str(path))
@@ -199,7 +212,7 @@ class Recorder:
         if self.senses and senses:  # the readings the controllers last acted on (none before the first tick)
             self._senses_t.append(t)
             self._senses.append({(g, k): np.asarray(v, float).copy() for g, s in senses.items() for k, v in s.items()})
-        if len(self._t) >= FLUSH_SAMPLES:
+        if len(self._t) >= FLUSH_SAMPLES or time.monotonic() - self._flushed_at >= self.flush_seconds:
             self.flush()
 
     def events(self, events: list[dict]) -> None:
@@ -290,6 +303,8 @@ class Recorder:
         self._history = list(full[-TRAIL_SAMPLES:])
         self._t, self._poses, self._states, self._objects, self._metrics = [], [], [], [], []
         self._senses, self._senses_t = [], []
+        rec.flush()  # on disk: a killed run's recording is readable up to here
+        self._flushed_at = time.monotonic()
 
     def _group_of(self, i: int):
         for g in self.world.groups:

@@ -49,6 +49,7 @@ class RunOptions:
     out: Path
     record: bool = False
     record_senses: bool = False
+    record_flush: float = 10.0
     video: bool = False
     video_fps: float = 5.0
     video_size: tuple[int, int] = (640, 480)
@@ -248,7 +249,9 @@ def _run_into(world: World, opts: RunOptions, tmp: Path, messages: list[str]) ->
                 world, tmp / "video.mp4", opts.video_fps, opts.video_size, opts.video_window, opts.video_follow
             )
         if opts.record:
-            recorder = Recorder(world, tmp / "recording.rrd", senses=opts.record_senses, with_video=opts.video)
+            recorder = Recorder(
+                world, tmp / "recording.rrd", opts.record_senses, with_video=opts.video, flush_seconds=opts.record_flush
+            )
         sampler = Sampler(world)
         with _progress(world, opts.quiet, t0) as show:
 

@@ -66,7 +66,7 @@ def test_a_killed_recording_run_leaves_no_dir_and_its_scratch_is_removed_next_ti
     out = tmp_path / "out"
     proc = subprocess.Popen(
         [sys.executable, "-m", "swarm_mj.cli", "run", str(SCENARIO), "--out", str(out), "--quiet", "--record",
-         "--duration", "600", "--set", "swarm.0.fidelity=fast"],
+         "--duration", "600", "--set", "swarm.0.fidelity=fast", "--record-flush", "0.2"],
         cwd=ROOT, stderr=subprocess.DEVNULL,
     )  # fmt: skip
     scratch = tmp_path / f".out.partial-{proc.pid}"
@@ -74,10 +74,19 @@ def test_a_killed_recording_run_leaves_no_dir_and_its_scratch_is_removed_next_ti
     while not (scratch / "recording.rrd").exists():
         assert proc.poll() is None and time.monotonic() < deadline, "the run never started recording"
         time.sleep(0.05)
-    time.sleep(0.5)
+    first = (scratch / "recording.rrd").stat().st_size
+    while (scratch / "recording.rrd").stat().st_size < first + 50_000:  # samples flushed to disk
+        assert proc.poll() is None and time.monotonic() < deadline, "the recording never grew"
+        time.sleep(0.05)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     assert not out.exists() and scratch.exists() and lock_path(out).exists()
+    # the killed run's recording is readable up to its last flush (every 0.2 wall s here)
+    import rerun.chunk as rc
+
+    store = rc.RrdReader(scratch / "recording.rrd").stream().collect()
+    poses = store.reader("sim_time", contents="/world/robots/footbot_000").to_pandas()
+    assert len(poses) > 1 and poses.sim_time.max().total_seconds() > 0
     assert cli("run", SCENARIO, "--out", out, "--quiet", "--duration", "2") == 0
     assert f"removed {scratch}" in capsys.readouterr().err
     assert not scratch.exists() and not lock_path(out).exists() and (out / "summary.json").exists()

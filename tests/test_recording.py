@@ -101,3 +101,18 @@ def test_metrics_and_events_are_on_the_timeline(recording):
     written = pd.read_csv(out / "events.csv")
     assert len(text) == len(written) > 0
     assert any("interface moved" in t for t in text)
+
+
+def test_a_finished_recording_passes_rerun_verify(recording):
+    import subprocess
+    from pathlib import Path
+
+    import rerun_cli
+
+    _, out = recording
+    binary = Path(rerun_cli.__file__).parent / "rerun"
+    if not binary.is_file():
+        pytest.skip("the rerun binary is not installed with rerun-sdk here")
+    done = subprocess.run([str(binary), "rrd", "verify", str(out / "recording.rrd")], capture_output=True, text=True)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "verified without error" in done.stdout + done.stderr
