@@ -22,6 +22,7 @@ from swarm_mj.fidelity import LEVELS, Level, default_physics_dt
 from swarm_mj.registry import CONTROLLERS, SCENARIOS
 from swarm_mj.robots import OBJECTS, ROBOTS
 from swarm_mj.scenarios.base import Scenario
+from swarm_mj.schema import model_at
 
 
 class ConfigError(ValueError):
@@ -296,20 +297,7 @@ class Config(_Strict):
 
 def _fields_at(loc: tuple) -> list[str]:
     """Valid keys of the model at location ``loc`` (for suggestions)."""
-    model: Any = Config
-    for part in loc[:-1]:
-        if isinstance(part, int):
-            continue
-        field = getattr(model, "model_fields", {}).get(part)
-        if field is None:
-            return []
-        ann = field.annotation
-        args = getattr(ann, "__args__", ())
-        candidates = [ann, *args]
-        model = next((c for c in candidates if isinstance(c, type) and issubclass(c, BaseModel)), None)
-        if model is None:
-            return []
-    return list(getattr(model, "model_fields", {}))
+    return list(getattr(model_at(Config, loc), "model_fields", {}))
 
 
 def format_validation_error(exc: ValidationError) -> str:

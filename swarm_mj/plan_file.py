@@ -30,6 +30,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator, model_validator
 
 from swarm_mj.planner import Plan, optimal_robots, plan, success_probability
+from swarm_mj.schema import model_at
 
 #: largest task size: Eq. 8 searches k = 1..S_i
 MAX_SIZE = 10_000_000
@@ -125,19 +126,6 @@ class PlanFile(_Strict):
         )
 
 
-def _model_at(loc: tuple) -> type[BaseModel] | None:
-    model: Any = PlanFile
-    for part in loc[:-1]:
-        if isinstance(part, int):
-            continue
-        field = getattr(model, "model_fields", {}).get(part)
-        if field is None:
-            return None
-        candidates = [field.annotation, *getattr(field.annotation, "__args__", ())]
-        model = next((c for c in candidates if isinstance(c, type) and issubclass(c, BaseModel)), None)
-    return model
-
-
 def _where(loc: tuple, data: dict) -> str:
     """``task.2.sigma (task 'T3')``: the dotted key and, for a task, its name if the file gives one."""
     key = ".".join(str(p) for p in loc) or "(top level)"
@@ -158,7 +146,7 @@ def format_validation_error(exc: ValidationError, data: dict) -> str:
             lines.append(err["msg"].removeprefix("Value error, "))
             continue
         key = _where(loc, data)
-        model = _model_at(loc)
+        model = model_at(PlanFile, loc)
         fields = getattr(model, "model_fields", {}) if model is not None else {}
         if err["type"] == "extra_forbidden":
             close = difflib.get_close_matches(str(loc[-1]), list(fields), n=1)
