@@ -3,6 +3,7 @@ throw-away models folder for bad-model tests."""
 
 from __future__ import annotations
 
+import socket
 import sys
 from pathlib import Path
 
@@ -28,6 +29,13 @@ def cli(*args) -> int:
     with pytest.raises(SystemExit) as exc:
         main([str(a) for a in args])
     return exc.value.code
+
+
+def free_port() -> int:
+    """A TCP port on the loopback that nothing listens on now."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
 
 
 def scenario(

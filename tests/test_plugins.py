@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from conftest import cli
+from conftest import cli, free_port
 
 from swarm_mj.registry import CONTROLLERS, SCENARIOS
 
@@ -149,15 +149,9 @@ def test_sweep_with_a_plugin_on_a_local_cluster(example, tmp_path):
     assert json.loads((out / "sweep.json").read_text())["plugins"] == [str(example / "light_follower.py")]
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def test_sweep_with_a_plugin_on_a_scheduler_and_worker(example, tmp_path):
     """The worker runs in another folder and never sees the plugin's file: Dask ships it."""
-    port = _free_port()
+    port = free_port()
     address = f"tcp://127.0.0.1:{port}"
     elsewhere = tmp_path / "worker_home"
     elsewhere.mkdir()

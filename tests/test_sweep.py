@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -14,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import cli
+from conftest import cli, free_port
 
 DATA = Path(__file__).resolve().parent / "data"
 SWEEP = DATA / "tiny_sweep.toml"
@@ -93,14 +92,8 @@ def test_killed_sweep_resumes_without_redoing_finished_runs(tmp_path):
     pd.testing.assert_frame_equal(pd.read_csv(out / "summary.csv"), pd.read_csv(full / "summary.csv"))
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def test_external_scheduler(local, tmp_path):
-    port = _free_port()
+    port = free_port()
     address = f"tcp://127.0.0.1:{port}"
     dask = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
     procs = [
