@@ -114,6 +114,9 @@ def _sweep_parser(sub) -> None:
     sweep.add_argument("sweep", type=Path, help="sweep TOML file")
     sweep.add_argument("--out", type=Path, required=True, help="results folder")
     sweep.add_argument("--workers", type=int, help="local worker processes (default: the cores)")
+    for flag, what in (("--tls-ca-file", "CA certificate(s)"), ("--tls-cert", "client certificate"),
+                       ("--tls-key", "client private key")):  # fmt: skip
+        sweep.add_argument(flag, type=Path, metavar="PEM", help=f"{what} for a tls:// scheduler (PEM file)")
     sweep.add_argument("--scheduler", metavar="ADDRESS", help="use an existing Dask cluster, e.g. tcp://host:8786")
     sweep.add_argument("--resume", action="store_true", help="run only what is missing in --out")
     sweep.add_argument("--repetitions", type=int, help="replace the file's repetitions (seeds 1..R)")
@@ -232,7 +235,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from swarm_mj.sweep import load_sweep, run_sweep
+    from swarm_mj.sweep import load_sweep, run_sweep, tls_security
 
     if args.workers is not None and args.workers < 1:
         print(f"swarm-mj sweep: --workers {args.workers} must be >= 1", file=sys.stderr)
@@ -240,7 +243,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     try:
         load_plugins(args.plugins)
         sweep = load_sweep(args.sweep, args.repetitions, args.grid, args.plugins)
-        table = run_sweep(sweep, args.out, args.workers, args.scheduler, args.resume, args.quiet)
+        security = tls_security(args.tls_ca_file, args.tls_cert, args.tls_key)
+        table = run_sweep(sweep, args.out, args.workers, args.scheduler, args.resume, args.quiet, security)
     except (ConfigError, PluginError, OutputBusy) as exc:
         print(f"swarm-mj sweep: {exc}", file=sys.stderr)
         return EXIT_USAGE

@@ -254,14 +254,19 @@ class Store:
         self.runs_dir = out / "runs"
         self.series_dir = out / "series"
 
-    def prepare(self, sweep: Sweep, resume: bool) -> None:
-        described = sweep.describe()
+    def check(self, sweep: Sweep, resume: bool) -> None:
+        """SweepError unless the folder is new or empty, or ``resume`` continues the same sweep."""
         meta = self.out / "sweep.json"
         if self.out.exists() and any(self.out.iterdir()):
             if not resume:
                 raise SweepError(f"output folder {self.out} exists and is not empty (use --resume to continue it)")
-            if not meta.is_file() or json.loads(meta.read_text()) != json.loads(json.dumps(described)):
+            if not meta.is_file() or json.loads(meta.read_text()) != json.loads(json.dumps(sweep.describe())):
                 raise SweepError(f"--resume: {self.out} holds a different sweep (sweep.json differs)")
+
+    def prepare(self, sweep: Sweep, resume: bool) -> None:
+        described = sweep.describe()
+        meta = self.out / "sweep.json"
+        self.check(sweep, resume)
         self.runs_dir.mkdir(parents=True, exist_ok=True)
         self.series_dir.mkdir(parents=True, exist_ok=True)
         _atomic_write(meta, json.dumps(described, indent=2) + "\n")
@@ -340,25 +345,60 @@ def run_sweep(
     scheduler: str | None = None,
     resume: bool = False,
     quiet: bool = False,
+    security=None,
 ) -> pd.DataFrame:
     """Run every missing run of ``sweep`` on Dask and write the results store into ``out`` (one
-    process per results folder: ``swarm_mj.outlock``)."""
+    process per results folder: ``swarm_mj.outlock``). ``security``: a ``distributed.Security``
+    for a ``tls://`` scheduler (default: Dask's own configuration)."""
     with output_lock(Path(out)):
-        return _run_sweep(sweep, out, workers, scheduler, resume, quiet)
+        return _run_sweep(sweep, out, workers, scheduler, resume, quiet, security)
+
+
+def tls_security(ca_file: Path | None, cert: Path | None, key: Path | None):
+    """A ``distributed.Security`` from certificate files, or None (Dask's configuration then
+    applies); SweepError naming the option of a missing file or an incomplete set."""
+    given = {"--tls-ca-file": ca_file, "--tls-cert": cert, "--tls-key": key}
+    if not any(given.values()):
+        return None
+    for flag, path in given.items():
+        if path is None:
+            raise SweepError(f"{flag} is needed too: a TLS cluster takes --tls-ca-file, --tls-cert and --tls-key")
+        if not Path(path).is_file():
+            raise SweepError(f"{flag} {path}: no such file")
+    from distributed import Security
+
+    return Security(
+        tls_ca_file=str(ca_file), tls_client_cert=str(cert), tls_client_key=str(key), require_encryption=True
+    )
+
+
+def _connect(scheduler: str, security):
+    """A Dask client of the cluster at ``scheduler``; SweepError saying why it cannot connect."""
+    from dask.distributed import Client
+
+    try:
+        return Client(scheduler, timeout="30s", security=security)
+    except Exception as exc:  # noqa: BLE001 - Dask raises many kinds; the user needs the reason
+        hint = ""
+        if scheduler.startswith("tls://"):
+            hint = (
+                "; a tls:// scheduler needs --tls-ca-file, --tls-cert and --tls-key (or Dask's "
+                "distributed.comm.tls configuration) with certificates it trusts"
+            )
+        raise SweepError(f"cannot connect to the scheduler {scheduler}: {type(exc).__name__}: {exc}{hint}") from None
 
 
 def _run_sweep(
-    sweep: Sweep, out: Path, workers: int | None, scheduler: str | None, resume: bool, quiet: bool
+    sweep: Sweep, out: Path, workers: int | None, scheduler: str | None, resume: bool, quiet: bool, security
 ) -> pd.DataFrame:
     from dask.distributed import Client, LocalCluster, as_completed
     from tqdm import tqdm
 
     store = Store(out)
-    store.prepare(sweep, resume)
-    todo = [r for r in sweep.runs if r.run_id not in store.done()]
+    store.check(sweep, resume)  # before connecting: a refused sweep writes nothing
     cluster = None
     if scheduler:
-        client = Client(scheduler, timeout="30s")
+        client = _connect(scheduler, security)
     else:
         n = workers or os.cpu_count() or 1
         cluster = LocalCluster(
@@ -367,6 +407,8 @@ def _run_sweep(
         client = Client(cluster)
     failures = 0
     try:
+        store.prepare(sweep, resume)
+        todo = [r for r in sweep.runs if r.run_id not in store.done()]
         plugins = _ship_plugins(client, sweep.plugins)
         bar = tqdm(
             total=len(sweep.runs), initial=len(sweep.runs) - len(todo), unit="run", disable=quiet, dynamic_ncols=True
