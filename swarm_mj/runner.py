@@ -76,12 +76,27 @@ def check_output_dir(out: Path, force: bool) -> None:
 
 
 class Sampler:
-    """Collects, every sample period, the scenario's metrics and every robot's pose."""
+    """Collects, every sample period, the scenario's metrics and every robot's pose.
 
-    def __init__(self, world: World):
+    Held in memory, or, given ``trajectories_path`` and ``metrics_path``, written as the run
+    goes: a Parquet row group and a CSV append every ``chunk`` samples, so that a long run's
+    memory stays flat (``close`` writes the rest).
+    """
+
+    def __init__(
+        self, world: World, trajectories_path: Path | None = None, metrics_path: Path | None = None, chunk: int = 1000
+    ):
         self.world = world
         self.names = [n for g in world.groups for n in g.names]
         self.state_names = [g.controller.STATES for g in world.groups for _ in g.names]
+        self.trajectories_path, self.metrics_path, self.chunk = trajectories_path, metrics_path, chunk
+        self._writer: pq.ParquetWriter | None = None
+        self._csv_header = True
+        self.samples = 0
+        self.last_metrics: dict[str, float] = {}
+        self._clear()
+
+    def _clear(self) -> None:
         self.t: list[float] = []
         self.metrics: list[dict[str, float]] = []
         self.poses: list[np.ndarray] = []
@@ -100,14 +115,40 @@ class Sampler:
         self.odometry.append(np.vstack([g.actuators.odometry for g in w.groups]))
         self.states.append(states)
         self.carrying.append(np.asarray(w.scenario.holding(w), bool))
+        self.samples += 1
+        self.last_metrics = metrics
+        if self.trajectories_path is not None and len(self.t) >= self.chunk:
+            self.flush()
         return poses, states, metrics
 
+    def flush(self) -> None:
+        """Write the samples held so far to the files (streaming mode) and forget them."""
+        if not self.t or self.trajectories_path is None:
+            return
+        table = self.trajectories()
+        if self._writer is None:
+            self._writer = pq.ParquetWriter(self.trajectories_path, table.schema)
+        self._writer.write_table(table)
+        self.metrics_frame().to_csv(self.metrics_path, index=False, mode="w" if self._csv_header else "a",
+                                    header=self._csv_header)  # fmt: skip
+        self._csv_header = False
+        self._clear()
+
+    def close(self) -> None:
+        """Write what is left (streaming mode)."""
+        self.flush()
+        if self._writer is not None:
+            self._writer.close()
+            self._writer = None
+
     def metrics_frame(self) -> pd.DataFrame:
+        """The metrics held in memory (all of them, unless streaming)."""
         df = pd.DataFrame(self.metrics)
         df.insert(0, "t", np.round(self.t, 9))
         return df
 
     def trajectories(self) -> pa.Table:
+        """The trajectories held in memory (all of them, unless streaming)."""
         T, N = len(self.t), len(self.names)
         poses, odom = np.stack(self.poses), np.stack(self.odometry)
         states = np.stack(self.states)
@@ -252,7 +293,7 @@ def _run_into(world: World, opts: RunOptions, tmp: Path, messages: list[str]) ->
             recorder = Recorder(
                 world, tmp / "recording.rrd", opts.record_senses, with_video=opts.video, flush_seconds=opts.record_flush
             )
-        sampler = Sampler(world)
+        sampler = Sampler(world, tmp / "trajectories.parquet", tmp / "metrics.csv")
         with _progress(world, opts.quiet, t0) as show:
 
             def on_sample(poses: np.ndarray, states: np.ndarray, metrics: dict[str, float]) -> None:
@@ -266,8 +307,7 @@ def _run_into(world: World, opts: RunOptions, tmp: Path, messages: list[str]) ->
                 failure = ""
             except PhysicsError as exc:
                 failure = str(exc)
-        sampler.metrics_frame().to_csv(tmp / "metrics.csv", index=False)
-        pq.write_table(sampler.trajectories(), tmp / "trajectories.parquet")
+        sampler.close()
         pd.DataFrame(world.events, columns=["t", "robot", "kind", "detail"]).to_csv(tmp / "events.csv", index=False)
         if video is not None:
             video.close()
@@ -284,7 +324,7 @@ def _run_into(world: World, opts: RunOptions, tmp: Path, messages: list[str]) ->
         raise
     summary = summarize(world.config, world, time.perf_counter() - t0, messages)  # recording included
     if failure:  # the final state is not to be trusted: the last good sample's metrics instead
-        summary.update(status="failed", error=failure, metrics=sampler.metrics[-1] if sampler.metrics else {})
+        summary.update(status="failed", error=failure, metrics=sampler.last_metrics)
     (tmp / "summary.json").write_text(json.dumps(summary, indent=2, default=json_default) + "\n")
     return summary
 
