@@ -17,6 +17,7 @@ from typing import Any
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator, model_validator
 
 from swarm_mj import arena as arena_mod
+from swarm_mj import schema
 from swarm_mj.control import Controller
 from swarm_mj.fidelity import LEVELS, Level, default_physics_dt
 from swarm_mj.registry import CONTROLLERS, SCENARIOS
@@ -366,13 +367,8 @@ def validate(data: dict) -> Config:
 
 
 def read_toml(path: Path) -> dict:
-    try:
-        with open(path, "rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError:
-        raise ConfigError(f"scenario file {path} does not exist") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"scenario file {path} is not valid TOML: {exc}") from None
+    """A scenario (or sweep) file's raw data; ConfigError if it cannot be read as TOML."""
+    return schema.read_toml(path, "scenario file", ConfigError)
 
 
 def load_config(path: Path | str, overrides: list[str] = ()) -> Config:

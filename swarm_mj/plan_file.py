@@ -22,7 +22,6 @@ and its name), the value and what is allowed; ``PlanError`` carries the message 
 from __future__ import annotations
 
 import difflib
-import tomllib
 from pathlib import Path
 from typing import Any, Literal
 
@@ -30,7 +29,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator, model_validator
 
 from swarm_mj.planner import Plan, optimal_robots, plan, success_probability
-from swarm_mj.schema import model_at
+from swarm_mj.schema import model_at, read_toml
 
 #: largest task size: Eq. 8 searches k = 1..S_i
 MAX_SIZE = 10_000_000
@@ -176,17 +175,7 @@ def validate_plan_file(data: dict) -> PlanFile:
 
 def load_plan_file(path: Path | str) -> PlanFile:
     """Read and validate a task file; PlanError if it is missing, not TOML or invalid."""
-    path = Path(path)
-    try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError:
-        raise PlanError(f"task file {path} does not exist") from None
-    except IsADirectoryError:
-        raise PlanError(f"task file {path} is a folder, not a TOML file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise PlanError(f"task file {path} is not valid TOML: {exc}") from None
-    return validate_plan_file(data)
+    return validate_plan_file(read_toml(Path(path), "task file", PlanError))
 
 
 def monte_carlo_settings(

@@ -154,3 +154,13 @@ def test_fuzzed_sweep_files_exit_2_or_expand(tmp_path_factory, sweep):
         assert str(exc), exc
         return
     assert loaded.runs
+
+
+@pytest.mark.parametrize("command", ["run", "sweep", "plan"])
+def test_a_file_that_is_not_utf8_exits_2(tmp_path, capsys, command):
+    path = tmp_path / "bad.toml"
+    path.write_bytes(b'base = "x.toml"\n[run]\nduration = 1.0\n# \xff\xfe\n')
+    args = [command, path] + (["--out", tmp_path / "out", "--quiet"] if command != "plan" else [])
+    assert cli(*args) == 2
+    assert "is not UTF-8 text" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
