@@ -267,9 +267,10 @@ class Store:
         described = sweep.describe()
         meta = self.out / "sweep.json"
         self.check(sweep, resume)
-        self.runs_dir.mkdir(parents=True, exist_ok=True)
-        self.series_dir.mkdir(parents=True, exist_ok=True)
-        _atomic_write(meta, json.dumps(described, indent=2) + "\n")
+        self.out.mkdir(parents=True, exist_ok=True)
+        _atomic_write(meta, json.dumps(described, indent=2) + "\n")  # first: a killed start resumes
+        self.runs_dir.mkdir(exist_ok=True)
+        self.series_dir.mkdir(exist_ok=True)
 
     def done(self) -> set[str]:
         return {p.stem for p in self.runs_dir.glob("*.json")}

@@ -241,3 +241,30 @@ def test_repetitions_and_grid_overrides(tmp_path):
     )
     assert len(pd.read_parquet(out / "runs.parquet")) == 2
     assert cli("sweep", SWEEP, "--out", tmp_path / "bad", "--quiet", "--grid", "run.duration=5") == 2
+
+
+@pytest.mark.slow
+def test_sweep_killed_at_random_moments_resumes_to_the_same_table(tmp_path):
+    """Ten SIGKILLs at seeded random moments (during start-up, between runs, while writing):
+    after each, --resume continues; the final table equals an uninterrupted sweep's, row for row."""
+    (tmp_path / "tiny.toml").write_text((DATA / "tiny.toml").read_text().replace("duration = 20.0", "duration = 30.0"))
+    sweep = tmp_path / "sweep.toml"
+    sweep.write_text('base = "tiny.toml"\nrepetitions = 5\n[grid]\n"swarm.0.params.right" = [0.12, 0.2]\n')
+    full = tmp_path / "full"
+    assert cli("sweep", sweep, "--out", full, "--workers", "1", "--quiet") == 0
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "swarm_mj.cli", "sweep", str(sweep), "--out", str(out), "--workers", "1", "--quiet"]
+    rng = np.random.default_rng(7)
+    for _ in range(10):
+        args = cmd + (["--resume"] if out.exists() else [])
+        proc = subprocess.Popen(args, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        time.sleep(float(rng.uniform(0.5, 6.0)))
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+        for path in (out / "runs").glob("*.json") if (out / "runs").exists() else ():
+            json.loads(path.read_text())  # every stored run is complete, never half-written
+    assert cli("sweep", sweep, "--out", out, "--resume", "--workers", "1", "--quiet") == 0
+    pd.testing.assert_frame_equal(
+        _comparable(pd.read_parquet(out / "runs.parquet")), _comparable(pd.read_parquet(full / "runs.parquet"))
+    )
