@@ -89,8 +89,10 @@ def _measure(case: Case, fidelity: str, quick: bool, queue, plugins: tuple[str, 
     with tempfile.TemporaryDirectory() as tmp:
         recorder = Recorder(world, Path(tmp) / "bench.rrd")
         t0 = time.perf_counter()
-        simulate(world, Sampler(world), lambda *sample: recorder.sample(world.time, *sample), duration=seconds)
+        sampler = Sampler(world, Path(tmp) / "trajectories.parquet", Path(tmp) / "metrics.csv")  # as `run` writes
+        simulate(world, sampler, lambda *sample: recorder.sample(world.time, *sample), duration=seconds)
         r0 = time.perf_counter()
+        sampler.close()
         recorder.close()
         timer["recording"] += time.perf_counter() - r0
         wall = time.perf_counter() - t0
