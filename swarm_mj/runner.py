@@ -220,8 +220,11 @@ def simulate(
             break
 
 
-def summarize(config: Config, world: World, wall: float, mujoco_messages: list[str]) -> dict:
-    """The run's summary.json content."""
+def summarize(
+    config: Config, world: World, wall: float, mujoco_messages: list[str], failure: str = "", last_metrics=None
+) -> dict:
+    """The run's summary.json content; after a ``failure`` the final state is not to be trusted,
+    and ``metrics`` are the last good sample's."""
     return {
         "scenario": config.model_dump(mode="json"),
         "seed": world.seed,
@@ -231,10 +234,10 @@ def summarize(config: Config, world: World, wall: float, mujoco_messages: list[s
         "wall_seconds": wall,
         "real_time_factor": world.time / wall if wall > 0 else float("inf"),
         "physics_steps": world.physics_steps,
-        "status": "ok",
-        "error": "",
+        "status": "failed" if failure else "ok",
+        "error": failure,
         "mujoco_messages": mujoco_messages,
-        "metrics": world.scenario.final_metrics(world),
+        "metrics": last_metrics if failure else world.scenario.final_metrics(world),
     }
 
 
@@ -322,9 +325,8 @@ def _run_into(world: World, opts: RunOptions, tmp: Path, messages: list[str]) ->
             except Exception:  # noqa: BLE001 - cleaning up after the real error
                 pass
         raise
-    summary = summarize(world.config, world, time.perf_counter() - t0, messages)  # recording included
-    if failure:  # the final state is not to be trusted: the last good sample's metrics instead
-        summary.update(status="failed", error=failure, metrics=sampler.last_metrics)
+    wall = time.perf_counter() - t0  # recording included
+    summary = summarize(world.config, world, wall, messages, failure, sampler.last_metrics)
     (tmp / "summary.json").write_text(json.dumps(summary, indent=2, default=json_default) + "\n")
     return summary
 
