@@ -67,6 +67,8 @@ class RunConfig(_Strict):
 
 def _known(key: str, name: str, registry: dict, what: str) -> str:
     """ValueError unless ``name`` is registered: names the key, the nearest name and the others."""
+    if len(registry) == 0:
+        raise ValueError(f"{key} = {name!r}: nothing is registered (is swarm-mj installed? pip install -e .)")
     if name not in registry:
         close = difflib.get_close_matches(name, list(registry), n=1)
         hint = f" (did you mean {close[0]!r}?)" if close else ""
