@@ -4,6 +4,7 @@ figure, and bad task files and options (exit 2, a message naming the task and ke
 from __future__ import annotations
 
 import json
+import tomllib
 import re
 from pathlib import Path
 
@@ -36,8 +37,15 @@ def plan_json(capsys, *args) -> dict:
     return json.loads(capsys.readouterr().out)
 
 
-@pytest.mark.parametrize("path", sorted(KHALUF.glob("*.toml")), ids=lambda p: p.name)
-def test_every_khaluf_file_plans(path):
+TASK_FILES = sorted(p for p in KHALUF.glob("*.toml") if "task" in tomllib.loads(p.read_text()))
+
+
+def test_the_task_files_are_found():
+    assert {p.name for p in TASK_FILES} >= {"numerical_example.toml", "robotic_paper.toml"}
+
+
+@pytest.mark.parametrize("path", TASK_FILES, ids=lambda p: p.name)
+def test_every_khaluf_task_file_plans(path):
     tasks = load_plan_file(path)
     assert tasks.plan().fits.all()
 
