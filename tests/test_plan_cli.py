@@ -4,8 +4,8 @@ figure, and bad task files and options (exit 2, a message naming the task and ke
 from __future__ import annotations
 
 import json
-import tomllib
 import re
+import tomllib
 from pathlib import Path
 
 import pytest
