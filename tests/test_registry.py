@@ -9,10 +9,10 @@ import pkgutil
 
 import numpy as np
 import pytest
-from conftest import scenario
+from conftest import ROOT, scenario
 
 from swarm_mj import controllers, scenarios
-from swarm_mj.config import ConfigError, validate
+from swarm_mj.config import ConfigError, read_toml, validate
 from swarm_mj.control import Controller
 from swarm_mj.registry import BUILT_IN, CONTROLLERS, SCENARIOS
 from swarm_mj.scenarios.base import Scenario
@@ -90,6 +90,18 @@ KIND_SETUPS = {
         {},
         {"robots_holding", "spread"},
     ),
+    "khaluf_transport": (
+        read_toml(ROOT / "runs" / "khaluf" / "robotic.toml")["arena"],
+        {
+            "robot": "footbot",
+            "count": 3,
+            "start_zone": "robot_repository",
+            "controller": "khaluf_transport",
+            "fidelity": "fast",
+        },
+        {},
+        None,  # delivered_T1.. per task: checked in tests/test_khaluf_scenario.py
+    ),
     "harvest_store": (
         {"preset": "brutschy2012-asymmetric"},
         {"robot": "sbot", "count": 6, "start_zone": "nest", "controller": "interface_delay", "fidelity": "fast"},
@@ -110,9 +122,9 @@ def test_scenario_kinds_run(kind):
     world = World(validate(data))
     world.run(20.0)
     metrics = world.scenario.metrics(world)
-    assert set(metrics) == keys
+    assert keys is None or set(metrics) == keys
     assert all(np.isfinite(v) for v in metrics.values()), metrics
-    assert set(world.scenario.final_metrics(world)) >= keys
+    assert set(world.scenario.final_metrics(world)) >= (keys or set(metrics))
     if kind == "harvest_store":  # every robot reports a task, and storers started in the nest
         assert metrics["n_harvest"] + metrics["n_store"] == swarm["count"]
 

@@ -127,7 +127,7 @@ def test_web_stops_on_sigterm(recording, tmp_path):
         assert refused(viewer.web_port) and refused(viewer.grpc_port)
 
 
-def test_web_port_in_use_exits_1_with_the_reason(recording):
+def _view_on_a_busy_web_port(recording) -> tuple[int, subprocess.CompletedProcess]:
     with socket.socket() as busy:
         busy.bind(("127.0.0.1", 0))
         busy.listen()
@@ -141,8 +141,18 @@ def test_web_port_in_use_exits_1_with_the_reason(recording):
             cwd=ROOT,
             timeout=STARTUP_S,
         )
+    return web_port, proc
+
+
+def test_web_port_in_use_exits_1_with_the_reason(recording):
+    # up to three tries on fresh ports: in a loaded full suite the gRPC port picked free can be
+    # taken by another test's server before rerun binds it, which is another (correct) exit 1
+    for _ in range(3):
+        web_port, proc = _view_on_a_busy_web_port(recording)
+        if str(web_port) in proc.stderr:
+            break
     assert proc.returncode == 1, proc.stderr
-    assert "in use" in proc.stderr and str(web_port) in proc.stderr
+    assert "in use" in proc.stderr and str(web_port) in proc.stderr, proc.stderr
     assert "Rerun web viewer:" not in proc.stdout
 
 
