@@ -38,6 +38,19 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+def stop_all(procs: list) -> None:
+    """Terminate server processes (last started first), killing any that do not stop in 20 s."""
+    import subprocess
+
+    for p in reversed(procs):
+        p.terminate()
+    for p in procs:
+        try:
+            p.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            p.kill()
+
+
 def scenario(
     robot: str = "footbot",
     fidelity: str = "full",

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from conftest import cli, free_port
+from conftest import cli, free_port, stop_all
 
 from swarm_mj.registry import CONTROLLERS, SCENARIOS
 
@@ -196,13 +196,7 @@ def test_sweep_with_a_plugin_on_a_scheduler_and_worker(example, tmp_path):
             pd.read_parquet(local / "runs.parquet")[cols].sort_values("run_id").reset_index(drop=True),
         )
     finally:
-        for p in reversed(procs):
-            p.terminate()
-        for p in procs:
-            try:
-                p.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                p.kill()
+        stop_all(procs)
 
 
 def test_a_sweep_with_a_bad_plugin_exits_2(example, tmp_path, capsys):

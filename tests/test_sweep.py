@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import cli, free_port
+from conftest import cli, free_port, stop_all
 
 DATA = Path(__file__).resolve().parent / "data"
 SWEEP = DATA / "tiny_sweep.toml"
@@ -130,13 +130,7 @@ def test_external_scheduler(local, tmp_path):
             _comparable(pd.read_parquet(out / "runs.parquet")), _comparable(pd.read_parquet(local / "runs.parquet"))
         )
     finally:
-        for p in reversed(procs):
-            p.terminate()
-        for p in procs:
-            try:
-                p.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                p.kill()
+        stop_all(procs)
 
 
 @pytest.mark.parametrize(

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from conftest import DATA, cli, free_port
+from conftest import DATA, cli, free_port, stop_all
 
 x509 = pytest.importorskip("cryptography.x509", reason="cryptography (a dev dependency) makes the test certificates")
 
@@ -108,13 +108,7 @@ def test_a_tls_cluster_needs_its_certificates(tmp_path, capsys):
         table = pd.read_parquet(out / "runs.parquet")
         assert len(table) == 4 and (table.status == "ok").all(), table.error.tolist()
     finally:
-        for p in reversed(procs):
-            p.terminate()
-        for p in procs:
-            try:
-                p.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                p.kill()
+        stop_all(procs)
 
 
 def test_an_incomplete_set_of_certificates_exits_2(tmp_path, capsys):
