@@ -19,6 +19,10 @@ from swarm_mj.geometry import floor_grey
 
 #: Name of the arena's camera that looks straight down on the whole arena (videos use it).
 OVERHEAD_CAMERA = "overhead"
+#: A light's diffuse colour and its bulb's colour when on (RGB); the bulb's grey when off.
+LIGHT_DIFFUSE = (0.1, 0.1, 0.08)
+BULB_RGB = (1.0, 0.9, 0.2)
+BULB_OFF_GREY = 0.15
 #: Colour of the walls (RGB in [0, 1]), in renders and recordings.
 WALL_RGB = (0.45, 0.3, 0.2)
 #: Collision bits shared by every model: 1 floor, 2 bodies (robots, walls, objects).
@@ -244,14 +248,18 @@ def build_arena(layout: ArenaLayout) -> mujoco.MjSpec:
         )
     for i, light in enumerate(layout.lights):
         wb.add_light(
-            name=f"light_{i}", pos=list(light.pos), dir=[0, 0, -1], diffuse=[0.1, 0.1, 0.08], specular=[0.0, 0.0, 0.0]
+            name=f"light_{i}",
+            pos=list(light.pos),
+            dir=[0, 0, -1],
+            diffuse=list(LIGHT_DIFFUSE),
+            specular=[0.0, 0.0, 0.0],
         )
         decor.add_geom(
             name=f"light_{i}_bulb",
             type=mujoco.mjtGeom.mjGEOM_SPHERE,
             size=[0.02],
             pos=list(light.pos),
-            rgba=[1, 0.9, 0.2, 1],
+            rgba=[*BULB_RGB, 1],
             contype=0,
             conaffinity=0,
             group=2,
@@ -284,6 +292,12 @@ def show_zones(model: mujoco.MjModel, data: mujoco.MjData, layout: ArenaLayout) 
         model.geom_rgba[gid, :3] = z.grey
         body = model.geom_bodyid[gid]
         data.geom_xpos[gid] = data.xpos[body] + data.xmat[body].reshape(3, 3) @ model.geom_pos[gid]
+
+
+def show_light(model: mujoco.MjModel, index: int, on: bool) -> None:
+    """Switch the compiled model's light ``index`` and its bulb on or off (renders)."""
+    model.light_diffuse[model.light(f"light_{index}").id] = LIGHT_DIFFUSE if on else 0.0
+    model.geom_rgba[model.geom(f"light_{index}_bulb").id, :3] = BULB_RGB if on else BULB_OFF_GREY
 
 
 # --- presets -----------------------------------------------------------------------------------

@@ -17,7 +17,7 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 
-from swarm_mj.arena import ArenaLayout, show_zones
+from swarm_mj.arena import ArenaLayout, show_light, show_zones
 from swarm_mj.bodies import Group
 from swarm_mj.builder import build
 from swarm_mj.config import Config
@@ -175,6 +175,11 @@ class World:
         show_zones(self.model, self.data, layout)
         self.layout = layout
         self.layout_changes.append((self.time, layout))
+
+    def switch_light(self, index: int, on: bool) -> None:
+        """Switch the arena's light ``index`` on (its layout intensity) or off, for senses and renders."""
+        self.senses.light_intensity[index] = self.layout.lights[index].intensity if on else 0.0
+        show_light(self.model, index, on)
 
     # --- the loop ------------------------------------------------------------------------------
 

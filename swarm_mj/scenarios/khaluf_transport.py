@@ -22,11 +22,12 @@ trips_T<k> (seconds), and done_at_T<k> (s, nan if never done).
 
 from __future__ import annotations
 
+import dataclasses
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from swarm_mj.arena import ArenaLayout, Zone
+from swarm_mj.arena import Zone
 from swarm_mj.control import GRIP_NOTHING_IN_REACH, GRIP_OK
 from swarm_mj.controllers.khaluf_transport import bay_poses
 from swarm_mj.scenarios.base import Scenario
@@ -107,7 +108,6 @@ class KhalufTransport(Scenario):
         self.on_spot = np.array([self._first_of(k) for k in range(self.m)])
         self.last_delivery: dict[int, tuple[int, float]] = {}
         self.trips: list[list[float]] = [[] for _ in range(self.m)]
-        self.base_light = world.senses.light_intensity.copy()
 
     def _first_of(self, k: int) -> int:
         return int(np.flatnonzero(self.obj_task == k)[0])
@@ -144,27 +144,11 @@ class KhalufTransport(Scenario):
         """Task k ends: its light goes off, its production area and repository turn black."""
         self.active[k] = False
         self.ended_at[k] = world.time
-        world.senses.light_intensity[k] = 0.0
-        model = world.model
-        model.light_diffuse[model.light(f"light_{k}").id] = 0.0
-        model.geom_rgba[model.geom(f"light_{k}_bulb").id, :3] = 0.15
+        world.switch_light(k, on=False)
         names = {self.params["production_zones"][k], self.params["repository_zones"][k]}
         grey = self.params["closed_grey"]
-        layout = world.layout
-        zones = tuple(Zone(z.name, z.rect, grey) if z.name in names else z for z in layout.zones)
-        world.set_layout(
-            ArenaLayout(
-                size=layout.size,
-                zones=zones,
-                lights=layout.lights,
-                sources=layout.sources,
-                walls=layout.walls,
-                floor_grey=layout.floor_grey,
-                wall_height=layout.wall_height,
-                wall_thickness=layout.wall_thickness,
-                params=layout.params,
-            )
-        )
+        zones = tuple(Zone(z.name, z.rect, grey) if z.name in names else z for z in world.layout.zones)
+        world.set_layout(dataclasses.replace(world.layout, zones=zones))
         world.log_event(0, "task ended", f"T{k + 1} ({why}): {self.delivered[k]} of {self.params['sizes'][k]}")
 
     # --- objects --------------------------------------------------------------------------------
