@@ -38,6 +38,19 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+def wait_for_port(port: int, what: str, seconds: float = 60.0) -> None:
+    """Wait until something listens on loopback ``port`` (a server a test started)."""
+    import time
+
+    deadline = time.monotonic() + seconds
+    while True:
+        with socket.socket() as s:
+            if s.connect_ex(("127.0.0.1", port)) == 0:
+                return
+        assert time.monotonic() < deadline, f"{what} did not start on port {port}"
+        time.sleep(0.2)
+
+
 def stop_all(procs: list) -> None:
     """Terminate server processes (last started first), killing any that do not stop in 20 s."""
     import subprocess

@@ -7,15 +7,13 @@ from __future__ import annotations
 import json
 import os
 import re
-import socket
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pandas as pd
 import pytest
-from conftest import cli, free_port, stop_all
+from conftest import cli, free_port, stop_all, wait_for_port
 
 from swarm_mj.registry import CONTROLLERS, SCENARIOS
 
@@ -159,10 +157,7 @@ def test_sweep_with_a_plugin_on_a_scheduler_and_worker(example, tmp_path):
     procs = [subprocess.Popen([str(bin_dir / "dask"), "scheduler", "--host", "127.0.0.1", "--port", str(port),
                                "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]  # fmt: skip
     try:
-        deadline = time.monotonic() + 60
-        while socket.socket().connect_ex(("127.0.0.1", port)) != 0:
-            assert time.monotonic() < deadline, "the scheduler did not start"
-            time.sleep(0.2)
+        wait_for_port(port, "the scheduler")
         procs.append(
             subprocess.Popen(
                 [

@@ -4,15 +4,13 @@ them the connection is refused with a message saying what is needed, and nothing
 from __future__ import annotations
 
 import datetime
-import socket
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pandas as pd
 import pytest
-from conftest import DATA, cli, free_port, stop_all
+from conftest import DATA, cli, free_port, stop_all, wait_for_port
 
 x509 = pytest.importorskip("cryptography.x509", reason="cryptography (a dev dependency) makes the test certificates")
 
@@ -87,10 +85,7 @@ def test_a_tls_cluster_needs_its_certificates(tmp_path, capsys):
         )
     ]
     try:
-        deadline = time.monotonic() + 60
-        while socket.socket().connect_ex(("127.0.0.1", port)) != 0:
-            assert time.monotonic() < deadline, "the scheduler did not start"
-            time.sleep(0.2)
+        wait_for_port(port, "the scheduler")
         procs.append(
             subprocess.Popen(
                 [dask, "worker", address, "--nthreads", "1", "--no-dashboard", "--host", "127.0.0.1", *tls],
