@@ -30,6 +30,16 @@ def wrap(angle: np.ndarray) -> np.ndarray:
 
 
 @_jit
+def is_object_mark(colour: np.ndarray) -> bool:
+    """Whether a camera blob's colour is an object's mark: LED colours are pure (each channel
+    0 or 1), object marks are not."""
+    for c in range(3):
+        if 0.1 < colour[c] < 0.9:
+            return True
+    return False
+
+
+@_jit
 def light_one(light: np.ndarray, sensor_dir: np.ndarray) -> tuple[float, float]:
     """Bearing of the light (rad, robot frame) and the strength of the light vector: the vector
     sum of one robot's light readings along its sensors' unit directions (k, 2)."""

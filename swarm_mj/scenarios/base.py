@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from swarm_mj.control import check_known_keys
+from swarm_mj.control import GRIP_NOTHING_IN_REACH, GRIP_OK, check_known_keys
 
 if TYPE_CHECKING:
     from swarm_mj.bodies import Group
@@ -82,3 +82,19 @@ class Scenario:
 
     def is_finished(self, world: World) -> bool:
         return False
+
+
+def grip_without_handover(world: World, group: Group, rows: np.ndarray) -> np.ndarray:
+    """The physical gripper, but an object another robot holds is not taken (no hand-overs):
+    a GRIP_* result per row of ``rows``."""
+    robots = group.robots[rows]
+    target = world.grippers.in_reach(robots)
+    holder = world.grippers.holder
+    taken = (target >= 0) & (holder[np.maximum(target, 0)] >= 0) & (holder[np.maximum(target, 0)] != robots)
+    holding = world.grippers.held[robots] >= 0
+    result = np.full(len(rows), GRIP_NOTHING_IN_REACH, dtype=np.int8)
+    result[holding] = GRIP_OK
+    ask = ~taken & ~holding
+    if np.any(ask):
+        result[ask] = world.grip_physical(group, rows[ask])
+    return result

@@ -28,9 +28,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from swarm_mj.arena import Zone
-from swarm_mj.control import GRIP_NOTHING_IN_REACH, GRIP_OK
 from swarm_mj.controllers.khaluf_transport import bay_poses
-from swarm_mj.scenarios.base import Scenario
+from swarm_mj.scenarios.base import Scenario, grip_without_handover
 
 if TYPE_CHECKING:
     from swarm_mj.world import World
@@ -155,17 +154,7 @@ class KhalufTransport(Scenario):
 
     def grip(self, world: World, group, rows: np.ndarray) -> np.ndarray:
         """The physical gripper, but no hand-overs: an object another robot holds is not taken."""
-        robots = group.robots[rows]
-        target = world.grippers.in_reach(robots)
-        holder = world.grippers.holder
-        taken = (target >= 0) & (holder[np.maximum(target, 0)] >= 0) & (holder[np.maximum(target, 0)] != robots)
-        free = world.grippers.held[robots] >= 0
-        result = np.full(len(rows), GRIP_NOTHING_IN_REACH, dtype=np.int8)
-        result[free] = GRIP_OK
-        ask = ~taken & ~free
-        if np.any(ask):
-            result[ask] = world.grip_physical(group, rows[ask])
-        return result
+        return grip_without_handover(world, group, rows)
 
     def release(self, world: World, group, rows: np.ndarray) -> None:
         robots = group.robots[rows]

@@ -1,0 +1,642 @@
+"""Pini et al. 2013: foot-bots that partition object transport by estimating its cost.
+
+A robot searches for objects by random walk, approaches one it sees (LEDs blue, so that others
+keep off it), waits the grip time and grips it; it carries the object towards the nest (the
+three lights) while keeping an odometry estimate of the pick-up point, for the partition length
+L_i it selected at the grip (or to the nest for L_np); it releases the object there and returns
+to the estimate by odometry, ignoring objects on the way; there it performs a neighbourhood
+search (a random walk kept within ``search_radius`` of the estimate) until it sees an object.
+It gets lost (and random-walks again) when the search finds nothing for ``search_time`` s, or
+when its estimated distance to the target has not decreased for ``unreachable_time`` s (Figs. 1
+and 4; Sect. 4.2).
+
+Algorithms (``algorithm``):
+    cost_based: 𝕃 from the robot's D̂ (Eqs. 1-2), costs Ĉ_i updated at every grip (Eqs. 3-4),
+        the next L_i chosen by epsilon-greedy (Sect. 3.3).
+    fixed: one L for every robot and trip (``L``; "fixed X").
+    never_partition: L_np on every trip (fixed with L = L_np).
+    random_init: the first trip goes to the nest; D̂ + 10 % builds 𝕃; one L_i drawn then is kept
+        for the rest of the run.
+
+The odometry drift is the actuator's (Alg. 1, ``swarm_mj.actuation``): mu is redrawn at every
+grip; the odometry the controller reads integrates the commanded speeds.
+
+The state machine runs per robot in compiled code (``_step``, numba), one call per control
+cycle for the group. Each robot's memory is one record of ``MEMORY``; the cost tables are rows
+of ``TaskPartition.cost`` (index 0: L_np, index i >= 1: L_i = i Δ).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numba
+import numpy as np
+from swarm_mj.controllers.behaviours import goal_with_avoidance_one, is_object_mark, light_one, steer_one, wrap_one
+
+from swarm_mj.control import GRIP_NOTHING_IN_REACH, Command, Controller, Observation
+
+(EXPLORE, APPROACH, GRIP_WAIT, TO_NEST, RETURN, SEARCH) = range(6)
+STATES = ("explore", "approach", "grip_wait", "to_nest", "return", "search")
+
+ALGORITHMS = ("cost_based", "fixed", "never_partition", "random_init")
+COST_BASED, FIXED, NEVER, RANDOM_INIT = range(4)
+
+#: Largest number of entries of a cost table (L_np and L_1 ... L_{MAX_L - 1}).
+MAX_L = 64
+#: The selected index that means "no selection this cycle" in ``MEMORY.selected``.
+NO_SELECTION = -1
+
+#: Nest: the mean of the ground sensors below this (the nest is black, the floor light grey).
+NEST_BELOW = 0.3
+#: An object mark within this distance of a blue LED ring is someone else's (m).
+TAKEN_WITHIN = 0.22
+#: Below this strength the light is taken as unseen.
+LIGHT_SEEN = 1e-3
+TURN_CRUISE = math.radians(60)
+TURN_APPROACH = math.radians(20)
+#: An approach that has not led to a grip after this long is given up (s) ...
+APPROACH_TIMEOUT = 30.0
+#: ... and objects are then ignored for this long (s), so the robot can leave.
+IGNORE_AFTER_FAILURE = 10.0
+
+#: One robot's memory (the controller's state arrays are views of its fields).
+MEMORY = np.dtype(
+    [
+        ("state", np.int16),
+        ("back_to", np.int16),  # where a failed approach returns: EXPLORE or SEARCH
+        ("t_state", np.float64),  # s in the current state
+        ("heading", np.float64),  # random-walk heading, odometry frame
+        ("grip_wait", np.float64),  # the drawn grip time of the current grip, s
+        ("unseen", np.float64),  # s the approached object has not been seen
+        ("ignore", np.float64),  # s left during which objects are ignored (after a failed approach)
+        ("target", np.float64, (2,)),  # the pick-up point, odometry frame
+        ("best_dist", np.float64),  # smallest estimated distance to the target on this return
+        ("since_progress", np.float64),  # s since best_dist last decreased
+        ("d_hat", np.float64),  # D̂, the estimated source-nest distance, m
+        ("n_L", np.int32),  # N of Eq. 1 (entries 0 .. N - 1 of the cost table are valid)
+        ("sel", np.int32),  # the index selected at the last grip (0: L_np), -1: none yet
+        ("chosen", np.int32),  # random_init: the index kept for the run, -1: not drawn yet
+        ("theta_n", np.float64),  # navigation time of the current subtask, s
+        ("theta_g", np.float64),  # approach-and-grip time, s
+        ("theta_rw", np.float64),  # random-walk time after getting lost, s
+        ("has_subtask", np.bool_),  # a subtask is under way (its cost is updated at the next grip)
+        ("selected", np.int32),  # the index selected this cycle, NO_SELECTION otherwise
+        ("new_from", np.int32),  # first new cost-table index this cycle (D̂ grew), -1 otherwise
+        ("need_grip_time", np.bool_),  # a grip wait starts this cycle: the controller draws it
+        ("lost", np.int32),  # times lost so far
+        ("rw_time", np.float64),  # random walk so far, s (lost or searching before any object)
+    ],
+    align=True,
+)
+
+
+# --- the paper's equations, public --------------------------------------------------------------
+
+
+@numba.njit(cache=True, nogil=True)
+def partition_count(d_hat: float, delta: float) -> int:
+    """Pini 2013, Eq. 1: N = ceil(D̂ / Δ), the number of entries of 𝕃 (L_np included); 1 when
+    D̂ = 0 (𝕃 holds only L_np)."""
+    if d_hat <= 0.0:
+        return 1
+    return max(int(math.ceil(d_hat / delta - 1e-9)), 1)
+
+
+def partition_lengths(d_hat: float, delta: float = 0.5) -> np.ndarray:
+    """Pini 2013, Eqs. 1-2: the partition lengths L_i = Δ i, i = 1 ... N - 1, of the set 𝕃 (m);
+    L_np, the unpartitioned trip, completes the set."""
+    return delta * np.arange(1, partition_count(float(d_hat), float(delta)))
+
+
+@numba.njit(cache=True, nogil=True)
+def subtask_cost(d_hat: float, length: float, theta_n: float, theta_g: float, theta_rw: float) -> float:
+    """Pini 2013, Eq. 4: C̄ = D̂ / L_i (Θ_n + Θ_g) + Θ_rw, the cost (s) of the last subtask
+    scaled to the whole task. ``length`` is L_i (m); for L_np it is D̂ (one subtask covers it)."""
+    ratio = 1.0 if length <= 0.0 else d_hat / length
+    return ratio * (theta_n + theta_g) + theta_rw
+
+
+@numba.njit(cache=True, nogil=True)
+def update_cost(c_prev: float, c_bar: float, alpha: float) -> float:
+    """Pini 2013, Eq. 3: Ĉ_i = (1 - α) Ĉ'_i + α C̄."""
+    return (1.0 - alpha) * c_prev + alpha * c_bar
+
+
+@numba.njit(cache=True, nogil=True)
+def epsilon_greedy(costs: np.ndarray, count: int, epsilon: float, u_explore: float, u_pick: float) -> int:
+    """Pini 2013, Sect. 3.3: with probability 1 - ε the index of the smallest cost among the
+    first ``count`` entries, else one of them uniformly (``u_explore``, ``u_pick``: U[0, 1) draws)."""
+    if u_explore < epsilon:
+        return min(int(u_pick * count), count - 1)
+    best = 0
+    for i in range(1, count):
+        if costs[i] < costs[best]:
+            best = i
+    return best
+
+
+@numba.njit(cache=True, nogil=True)
+def travelled_index(distance: float, d_hat: float, delta: float) -> int:
+    """Pini 2013, Sect. 3.2.2: the index of 𝕃 recomputed from the distance actually travelled
+    when the robot reached the nest: L_np (0) when it is longer than every L_i (more than
+    Δ (N - 1)), else the nearest L_i = Δ i."""
+    n = partition_count(d_hat, delta)
+    if distance > delta * (n - 1):
+        return 0
+    return min(max(int(math.floor(distance / delta + 0.5)), 1), n - 1)
+
+
+def partition_length(index: int, d_hat: float, delta: float = 0.5) -> float:
+    """The length (m) of entry ``index`` of a cost table: Δ i, or D̂ for L_np (index 0)."""
+    return float(d_hat) if index == 0 else float(delta) * index
+
+
+# --- the controller -------------------------------------------------------------------------------
+
+
+class Sensing(NamedTuple):
+    """One control cycle's readings of a group (a row per robot), for ``_step``."""
+
+    ground: np.ndarray
+    light: np.ndarray
+    proximity: np.ndarray
+    odometry: np.ndarray
+    holding: np.ndarray
+    grip_result: np.ndarray
+    blob_distance: np.ndarray
+    blob_bearing: np.ndarray
+    blob_colour: np.ndarray
+    blob_valid: np.ndarray
+    u: np.ndarray  # (n, 4) U[0, 1) draws: turn?, turn angle, explore?, pick
+
+
+class Params(NamedTuple):
+    """The robot type's sensor geometry and the controller's parameters, for ``_step``."""
+
+    sensor_dir: np.ndarray
+    proximity_range: float
+    algorithm: int
+    dt: float
+    speed: float
+    turn_probability: float
+    max_turn: float
+    search_radius: float
+    search_time: float
+    unreachable_time: float
+    object_reach: float
+    delta: float
+    alpha: float
+    epsilon: float
+    fixed_L: float  # m; 0: L_np
+    d_hat_margin: float  # random_init: D̂ = (1 + margin) d after the first trip
+
+
+class Outputs(NamedTuple):
+    """The commands ``_step`` writes, (n,) each."""
+
+    left: np.ndarray
+    right: np.ndarray
+    grip: np.ndarray
+    release: np.ndarray
+    blue: np.ndarray
+
+
+class TaskPartition(Controller):
+    """The foraging robots of Pini et al. 2013 (see the module docstring), batched over a group.
+
+    Params:
+        algorithm: "cost_based", "fixed", "never_partition" or "random_init".
+        L: m, the partition length of ``fixed`` (0 or "np": L_np).
+        delta: Δ of Eqs. 1-2, m (Pini 2013: 0.5).
+        alpha: α of Eq. 3 (0.25).
+        epsilon: ε of the epsilon-greedy choice (0).
+        initial_cost: [low, high) of the random cost (s) a new L_i joins with.
+        random_init_margin: random_init adds this fraction to its first D̂ (0.1).
+        speed: cruise speed, m/s (0.1).
+        turn_probability, max_turn_deg: random walk: a new direction within +- max_turn_deg of the
+            current one with this probability per control step (0.05, 115).
+        search_radius, search_time: neighbourhood search: radius (0.5 m) and how long it goes on
+            without seeing an object (60 s).
+        unreachable_time: s without getting closer to the target before giving up (30).
+        object_reach: camera distance (m) from which the robot stops to grip an object.
+        grip_time: the grip time distribution: lognormal with this median (s) and log-sd,
+            clipped to [low, high] s: [median, sigma, low, high].
+    """
+
+    STATES = STATES
+    PARAMS = {
+        "algorithm": "cost_based",
+        "L": 0.0,
+        "delta": 0.5,
+        "alpha": 0.25,
+        "epsilon": 0.0,
+        "initial_cost": [0.0, 1.0],
+        "random_init_margin": 0.1,
+        "speed": 0.1,
+        "turn_probability": 0.05,
+        "max_turn_deg": 115.0,
+        "search_radius": 0.5,
+        "search_time": 60.0,
+        "unreachable_time": 30.0,
+        "object_reach": 0.135,
+        "grip_time": [8.0, 0.5, 3.0, 30.0],
+    }
+    REPORTS = {
+        "selected_L": "the partition length selected this cycle, m (inf: L_np; nan: none selected)",
+        "table_size": "entries of the robot's cost table (N of Eq. 1, L_np included)",
+        "lost": "times the robot got lost so far",
+        "random_walk_time": "s the robot random-walked so far",
+        "carrying": "whether the robot is on its way to drop an object (bool)",
+    }
+
+    @classmethod
+    def check_params(cls, params, n):
+        full = super().check_params(params, n)
+        if full["algorithm"] not in ALGORITHMS:
+            raise ValueError(f"controller param algorithm = {full['algorithm']!r}: allowed {', '.join(ALGORITHMS)}")
+        L = full["L"]
+        if L == "np":
+            full["L"] = 0.0
+        elif not isinstance(L, int | float) or L < 0 or not math.isfinite(L):
+            raise ValueError(f"controller param L = {L!r}: a length >= 0 m, or 'np' (0 is L_np as well)")
+        for key in ("delta", "speed", "search_radius", "object_reach"):
+            if not full[key] > 0:
+                raise ValueError(f"controller param {key} = {full[key]!r} must be > 0")
+        if not 0 < full["alpha"] <= 1:
+            raise ValueError(f"controller param alpha = {full['alpha']!r} must be in (0, 1]")
+        if not 0 <= full["epsilon"] <= 1:
+            raise ValueError(f"controller param epsilon = {full['epsilon']!r} must be in [0, 1]")
+        lo, hi = full["initial_cost"]
+        if not 0 <= lo < hi:
+            raise ValueError(f"controller param initial_cost = {full['initial_cost']!r}: [low, high), 0 <= low < high")
+        med, sd, glo, ghi = full["grip_time"]
+        if not (med > 0 and sd >= 0 and 0 <= glo <= med <= ghi):
+            raise ValueError(
+                f"controller param grip_time = {full['grip_time']!r}: [median > 0, sigma >= 0, low <= median <= high]"
+            )
+        return full
+
+    def __init__(self, n, robot, params, rng):
+        super().__init__(n, robot, params, rng)
+        self.reset(None)
+
+    def reset(self, ids=None) -> None:
+        n = self.n
+        ids = np.arange(n) if ids is None else np.asarray(ids)
+        if not hasattr(self, "memory"):
+            self.memory = np.zeros(n, dtype=MEMORY)
+            self.state = self.memory["state"]
+            self.cost = np.zeros((n, MAX_L))
+        m = self.memory
+        for field in MEMORY.names:
+            m[field][ids] = 0
+        m["sel"][ids] = -1
+        m["chosen"][ids] = -1
+        m["selected"][ids] = NO_SELECTION
+        m["new_from"][ids] = -1
+        m["n_L"][ids] = 1
+        m["best_dist"][ids] = np.inf
+        m["state"][ids] = EXPLORE
+        self.cost[ids] = 0.0
+        self._init_costs(ids, 0)
+
+    def _init_costs(self, rows: np.ndarray, first: np.ndarray | int) -> None:
+        """Random costs for the cost-table entries from ``first`` on (Sect. 3.2.2: a new L_i
+        joins with a random cost)."""
+        lo, hi = self.params["initial_cost"]
+        first = np.broadcast_to(np.asarray(first), (len(rows),))
+        for r, f in zip(rows, first, strict=True):
+            self.cost[r, f:] = self.rng.uniform(lo, hi, MAX_L - f)
+
+    @property
+    def d_hat(self) -> np.ndarray:
+        """(n,) D̂ of each robot, m."""
+        return self.memory["d_hat"]
+
+    def report(self) -> dict[str, np.ndarray]:
+        m = self.memory
+        sel = m["selected"]
+        length = np.where(sel == 0, np.inf, sel * self.params["delta"]).astype(float)
+        if self.params["algorithm"] == "fixed" and self.params["L"] > 0:
+            length = np.where(sel > 0, float(self.params["L"]), length)
+        return {
+            "selected_L": np.where(sel == NO_SELECTION, np.nan, length),
+            "table_size": m["n_L"].astype(float),
+            "lost": m["lost"].astype(float),
+            "random_walk_time": m["rw_time"].copy(),
+            "carrying": m["state"] == TO_NEST,
+        }
+
+    def step(self, obs: Observation) -> Command:
+        p, n, rt = self.params, self.n, self.robot
+        b = obs.blobs
+        out = Outputs(np.zeros(n), np.zeros(n), np.zeros(n, bool), np.zeros(n, bool), np.zeros(n, bool))
+        sense = Sensing(
+            obs.ground,
+            obs.light,
+            obs.proximity,
+            obs.odometry,
+            obs.holding,
+            obs.grip_result,
+            b.distance,
+            b.bearing,
+            b.colour,
+            b.valid,
+            self.rng.random((n, 4)),
+        )
+        params = Params(
+            rt.ir_dir,
+            float(rt.proximity_range),
+            ALGORITHMS.index(p["algorithm"]),
+            float(obs.dt),
+            float(p["speed"]),
+            float(p["turn_probability"]),
+            math.radians(float(p["max_turn_deg"])),
+            float(p["search_radius"]),
+            float(p["search_time"]),
+            float(p["unreachable_time"]),
+            float(p["object_reach"]),
+            float(p["delta"]),
+            float(p["alpha"]),
+            float(p["epsilon"]),
+            float(p["L"]),
+            float(p["random_init_margin"]),
+        )
+        _step(sense, self.memory, self.cost, params, out)
+        m = self.memory
+        grown = np.flatnonzero(m["new_from"] >= 0)
+        if len(grown):
+            self._init_costs(grown, m["new_from"][grown])
+        gripping = np.flatnonzero(m["need_grip_time"])
+        if len(gripping):
+            med, sd, lo, hi = p["grip_time"]
+            m["grip_wait"][gripping] = np.clip(med * np.exp(sd * self.rng.standard_normal(len(gripping))), lo, hi)
+        leds = np.where(out.blue[:, None], np.array([0.0, 0.0, 1.0]), 0.0)
+        return Command(left=out.left, right=out.right, grip=out.grip, release=out.release, leds=leds)
+
+
+# --- the state machine, per robot (compiled) -----------------------------------------------------
+
+
+@numba.njit(cache=True, nogil=True)
+def _step(sense, memory, cost, params, out):
+    """One control cycle of every robot: transitions, cost updates, then the actions. Updates the
+    records (``memory``) and cost tables in place; writes ``out``."""
+    for i in range(len(memory)):
+        r = memory[i]
+        r.selected = NO_SELECTION
+        r.new_from = -1
+        r.need_grip_time = False
+        _transitions(i, r, cost[i], sense, params, out)
+        _account(r, params.dt)
+        _actions(i, r, sense, params, out)
+
+
+@numba.njit(cache=True, nogil=True)
+def _free_object(i, sense):
+    """Robot i's nearest object mark that no blue ring is next to (blob index, -1: none)."""
+    best = -1
+    nb = sense.blob_distance.shape[1]
+    for j in range(nb):
+        if not (sense.blob_valid[i, j] and is_object_mark(sense.blob_colour[i, j])):
+            continue
+        if best >= 0 and sense.blob_distance[i, j] >= sense.blob_distance[i, best]:
+            continue
+        xj = sense.blob_distance[i, j] * math.cos(sense.blob_bearing[i, j])
+        yj = sense.blob_distance[i, j] * math.sin(sense.blob_bearing[i, j])
+        taken = False
+        for q in range(nb):
+            c = sense.blob_colour[i, q]
+            if sense.blob_valid[i, q] and c[2] > 0.9 and c[0] < 0.1 and c[1] < 0.1:  # a blue ring
+                xq = sense.blob_distance[i, q] * math.cos(sense.blob_bearing[i, q])
+                yq = sense.blob_distance[i, q] * math.sin(sense.blob_bearing[i, q])
+                if (xj - xq) ** 2 + (yj - yq) ** 2 < TAKEN_WITHIN**2:
+                    taken = True
+                    break
+        if not taken:
+            best = j
+    return best
+
+
+@numba.njit(cache=True, nogil=True)
+def _distance_to_target(r, odom):
+    return math.hypot(r.target[0] - odom[0], r.target[1] - odom[1])
+
+
+@numba.njit(cache=True, nogil=True)
+def _set_state(r, s):
+    r.state = s
+    r.t_state = 0.0
+
+
+@numba.njit(cache=True, nogil=True)
+def _get_lost(r):
+    r.lost += 1
+    _set_state(r, EXPLORE)
+
+
+@numba.njit(cache=True, nogil=True)
+def _transitions(i, r, cost, sense, params, out):
+    """Figs. 1 and 4: one robot's transitions; at a grip the cost update and the selection, at the
+    nest the update of D̂."""
+    odom = sense.odometry[i]
+    s = r.state
+    seen = _free_object(i, sense)
+    if r.ignore > 0.0:
+        r.ignore -= params.dt
+    if (s == EXPLORE or s == SEARCH) and seen >= 0 and r.ignore <= 0.0:
+        r.back_to = s
+        _set_state(r, APPROACH)
+        r.unseen = 0.0
+    elif s == RETURN:
+        dist = _distance_to_target(r, odom)
+        if dist < r.best_dist - 0.01:
+            r.best_dist = dist
+            r.since_progress = 0.0
+        else:
+            r.since_progress += params.dt
+        if dist < params.search_radius and seen >= 0:  # near the target, objects count again
+            r.back_to = SEARCH
+            _set_state(r, APPROACH)
+            r.unseen = 0.0
+        elif dist < 0.1:
+            _set_state(r, SEARCH)
+        elif r.since_progress >= params.unreachable_time:
+            _get_lost(r)
+    elif s == SEARCH and r.t_state >= params.search_time:
+        _get_lost(r)
+    elif s == APPROACH:
+        if seen < 0:
+            r.unseen += params.dt
+            if r.unseen >= 1.0:
+                _set_state(r, r.back_to)
+        else:
+            r.unseen = 0.0
+            if sense.blob_distance[i, seen] <= params.object_reach and abs(sense.blob_bearing[i, seen]) < TURN_APPROACH:
+                _set_state(r, GRIP_WAIT)
+                r.need_grip_time = True
+                r.grip_wait = 1e9  # until the controller draws it this cycle
+        if r.state == APPROACH and r.t_state >= APPROACH_TIMEOUT:  # out of reach (by a wall, in a crowd)
+            _set_state(r, r.back_to)
+            r.ignore = IGNORE_AFTER_FAILURE
+    elif s == GRIP_WAIT:
+        if sense.holding[i]:
+            _gripped(r, cost, odom, sense.u[i], params)
+        elif sense.grip_result[i] == GRIP_NOTHING_IN_REACH:
+            _set_state(r, APPROACH)
+            r.unseen = 0.0
+    elif s == TO_NEST:
+        dist = _distance_to_target(r, odom)
+        nest = _mean(sense.ground[i]) < NEST_BELOW
+        if nest:
+            _at_nest(r, dist, sense.u[i], params)
+            out.release[i] = True
+            _start_return(r)
+        elif r.sel > 0 and dist >= _length(r, params):
+            out.release[i] = True
+            _start_return(r)
+        elif not sense.holding[i]:  # the object was lost on the way (pushed out of the jaws)
+            _start_return(r)
+
+
+@numba.njit(cache=True, nogil=True)
+def _mean(x):
+    return x.sum() / len(x)
+
+
+@numba.njit(cache=True, nogil=True)
+def _length(r, params):
+    """The length (m) the robot carries the object for on this trip (index r.sel > 0)."""
+    if params.algorithm == FIXED:
+        return params.fixed_L
+    return params.delta * r.sel
+
+
+@numba.njit(cache=True, nogil=True)
+def _start_return(r):
+    _set_state(r, RETURN)
+    r.best_dist = np.inf
+    r.since_progress = 0.0
+
+
+@numba.njit(cache=True, nogil=True)
+def _gripped(r, cost, odom, u, params):
+    """A grip marks a new subtask: Eq. 3-4's update for the last one, then the choice of L."""
+    a = params.algorithm
+    if a == COST_BASED and r.has_subtask and r.sel >= 0:
+        length = r.d_hat if r.sel == 0 else params.delta * r.sel
+        c_bar = subtask_cost(r.d_hat, length, r.theta_n, r.theta_g, r.theta_rw)
+        cost[r.sel] = update_cost(cost[r.sel], c_bar, params.alpha)
+    if a == COST_BASED:
+        r.sel = epsilon_greedy(cost, r.n_L, params.epsilon, u[2], u[3])
+    elif a == FIXED:
+        r.sel = 0 if params.fixed_L <= 0.0 else 1
+    elif a == NEVER:
+        r.sel = 0
+    else:  # random_init: L_np until D̂ is known, then the index drawn at the nest
+        r.sel = 0 if r.chosen < 0 else r.chosen
+    r.selected = r.sel
+    r.target[0] = odom[0]
+    r.target[1] = odom[1]
+    r.theta_n = 0.0
+    r.theta_g = 0.0
+    r.theta_rw = 0.0
+    r.has_subtask = True
+    _set_state(r, TO_NEST)
+
+
+@numba.njit(cache=True, nogil=True)
+def _at_nest(r, dist, u, params):
+    """Sect. 3.2.1-3.2.2 at the nest: raise D̂ if it underestimates the distance to the pick-up
+    point (new L_i join the table), and recompute the index from the distance travelled."""
+    a = params.algorithm
+    if a == RANDOM_INIT:
+        if r.chosen < 0:
+            r.d_hat = (1.0 + params.d_hat_margin) * dist
+            r.n_L = min(partition_count(r.d_hat, params.delta), MAX_L)
+            r.chosen = min(int(u[3] * r.n_L), r.n_L - 1)
+        return
+    if dist > r.d_hat:
+        r.d_hat = dist
+        n_new = min(partition_count(r.d_hat, params.delta), MAX_L)
+        if n_new > r.n_L:
+            r.new_from = r.n_L
+        r.n_L = n_new
+    if a == COST_BASED:
+        r.sel = min(travelled_index(dist, r.d_hat, params.delta), r.n_L - 1)
+
+
+@numba.njit(cache=True, nogil=True)
+def _account(r, dt):
+    """Θ_n, Θ_g, Θ_rw of the current subtask (Sect. 3.2.2), and the state's clock."""
+    s = r.state
+    r.t_state += dt
+    if s == EXPLORE:
+        r.rw_time += dt
+        if r.has_subtask:
+            r.theta_rw += dt
+    elif s == APPROACH or s == GRIP_WAIT:
+        r.theta_g += dt
+    else:
+        r.theta_n += dt
+
+
+@numba.njit(cache=True, nogil=True)
+def _walk_heading(r, yaw, u, params):
+    """The random walk's heading: with turn_probability a new one within +-max_turn of the
+    current direction of motion."""
+    if u[0] < params.turn_probability:
+        r.heading = wrap_one(yaw + (2.0 * u[1] - 1.0) * params.max_turn)
+    return r.heading
+
+
+@numba.njit(cache=True, nogil=True)
+def _actions(i, r, sense, params, out):
+    """Robot i's commands in its (new) state."""
+    s = r.state
+    odom = sense.odometry[i]
+    yaw = odom[2]
+    u = sense.u[i]
+    speed = params.speed
+    out.blue[i] = s == APPROACH or s == GRIP_WAIT or s == TO_NEST
+    if s == GRIP_WAIT:
+        out.grip[i] = r.t_state >= r.grip_wait
+        out.left[i] = 0.0
+        out.right[i] = 0.0
+        return
+    if s == APPROACH:
+        j = _free_object(i, sense)
+        if j < 0:
+            out.left[i] = 0.0
+            out.right[i] = 0.0
+            return
+        d = sense.blob_distance[i, j]
+        v = min(speed, 0.5 * max(d - 0.1, 0.0) + 0.02)
+        goal = sense.blob_bearing[i, j]
+        if d > 0.3:  # far from it, around the others; close, straight at it
+            goal = goal_with_avoidance_one(goal, sense.proximity[i], params.sensor_dir, params.proximity_range, 2.0)
+        vl, vr = steer_one(goal, v, TURN_APPROACH)
+        out.left[i] = vl
+        out.right[i] = vr
+        return
+    if s == TO_NEST:
+        light, strength = light_one(sense.light[i], params.sensor_dir)
+        goal = light if strength > LIGHT_SEEN else _walk_heading(r, yaw, u, params) - yaw
+    elif s == RETURN:
+        goal = math.atan2(r.target[1] - odom[1], r.target[0] - odom[0]) - yaw
+    elif s == SEARCH:
+        dx, dy = r.target[0] - odom[0], r.target[1] - odom[1]
+        to_centre = math.atan2(dy, dx)
+        if math.hypot(dx, dy) > params.search_radius and math.cos(r.heading - to_centre) < 0.5:
+            r.heading = wrap_one(to_centre + (2.0 * u[1] - 1.0) * math.radians(45.0))
+        goal = _walk_heading(r, yaw, u, params) - yaw
+    else:
+        goal = _walk_heading(r, yaw, u, params) - yaw
+    bearing = goal_with_avoidance_one(
+        wrap_one(goal), sense.proximity[i], params.sensor_dir, params.proximity_range, 2.0
+    )
+    vl, vr = steer_one(bearing, speed, TURN_CRUISE)
+    out.left[i] = vl
+    out.right[i] = vr

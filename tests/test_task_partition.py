@@ -1,0 +1,337 @@
+"""Pini 2013: the partition equations by hand, the controller's behaviours against geometry and
+time, the drift it exists for, and the foraging scenario's source and nest."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import ROOT
+from swarm_mj.controllers.task_partition import (
+    EXPLORE,
+    GRIP_WAIT,
+    RETURN,
+    SEARCH,
+    TO_NEST,
+    TaskPartition,
+    epsilon_greedy,
+    partition_count,
+    partition_length,
+    partition_lengths,
+    subtask_cost,
+    travelled_index,
+    update_cost,
+)
+
+from swarm_mj.config import load_config, validate
+from swarm_mj.control import GRIP_NONE, Blobs, Command, Observation
+from swarm_mj.robots import robot_type
+from swarm_mj.world import World
+
+BASE = ROOT / "runs" / "pini2013" / "base.toml"
+
+
+# --- Eqs. 1-4 and epsilon-greedy, by hand ---------------------------------------------------------
+
+
+def test_partition_set_eqs_1_2():
+    # D^ = 4 m, Delta = 0.5 m: N = 8, L_i = 0.5 ... 3.5 m (N - 1 values) and L_np
+    assert partition_count(4.0, 0.5) == 8
+    np.testing.assert_allclose(partition_lengths(4.0, 0.5), [0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5])
+    # a hair over a multiple of Delta adds one value; D^ = 0 leaves only L_np
+    assert partition_count(4.1, 0.5) == 9
+    assert partition_count(0.0, 0.5) == 1
+    assert len(partition_lengths(0.0)) == 0
+    assert partition_count(0.3, 0.5) == 1  # D^ below Delta: still only L_np
+
+
+def test_cost_eqs_3_4():
+    # C_bar = D^ / L_i (Theta_n + Theta_g) + Theta_rw = 4 / 2 (30 + 10) + 50 = 130 s
+    assert subtask_cost(4.0, 2.0, 30.0, 10.0, 50.0) == pytest.approx(130.0)
+    # L_np covers the task in one subtask: its length is D^, the ratio 1
+    assert subtask_cost(4.0, partition_length(0, 4.0), 30.0, 10.0, 0.0) == pytest.approx(40.0)
+    # C^_i = (1 - alpha) C^'_i + alpha C_bar = 0.75 * 100 + 0.25 * 130
+    assert update_cost(100.0, 130.0, 0.25) == pytest.approx(107.5)
+    assert update_cost(100.0, 130.0, 1.0) == pytest.approx(130.0)
+
+
+def test_epsilon_greedy():
+    costs = np.array([5.0, 3.0, 4.0, 0.1])
+    assert epsilon_greedy(costs, 3, 0.0, 0.5, 0.9) == 1  # the cheapest of the first three
+    assert epsilon_greedy(costs, 4, 0.0, 0.0, 0.9) == 3
+    assert epsilon_greedy(costs, 1, 0.0, 0.5, 0.9) == 0  # only L_np known
+    # explore (u_explore < epsilon): uniform over the table by u_pick
+    assert epsilon_greedy(costs, 3, 0.3, 0.29, 0.7) == 2
+    assert epsilon_greedy(costs, 3, 0.3, 0.31, 0.7) == 1
+    rng = np.random.default_rng(1)
+    picks = [epsilon_greedy(costs, 4, 0.6, rng.random(), rng.random()) for _ in range(4000)]
+    share = np.bincount(picks, minlength=4) / len(picks)
+    # 1 - eps + eps / 4 = 0.55 for the cheapest, eps / 4 = 0.15 each for the rest
+    np.testing.assert_allclose(share, [0.15, 0.15, 0.15, 0.55], atol=0.025)
+
+
+def test_index_from_the_distance_travelled():
+    assert travelled_index(2.1, 4.0, 0.5) == 4  # L = 2.0 m
+    assert travelled_index(2.3, 4.0, 0.5) == 5  # the nearest: 2.5 m
+    assert travelled_index(3.9, 4.0, 0.5) == 0  # longer than L_7 = 3.5 m: L_np
+    assert travelled_index(3.4, 4.0, 0.5) == 7
+    assert travelled_index(4.2, 4.2, 0.5) == 0  # the whole D^ (L_8 = 4.0 m is shorter)
+    assert travelled_index(0.1, 4.0, 0.5) == 1  # at least L_1
+
+
+# --- the controller on synthetic readings ---------------------------------------------------------
+
+
+def _observation(n: int, holding=False, t: float = 0.0) -> Observation:
+    rt = robot_type("footbot")
+    k = 4
+    return Observation(
+        t=t,
+        dt=0.1,
+        holding=np.full(n, holding),
+        grip_result=np.full(n, GRIP_NONE, np.int8),
+        odometry=np.zeros((n, 3)),
+        proximity=np.full((n, rt.n_proximity), rt.proximity_range),
+        light=np.zeros((n, rt.n_proximity)),
+        ground=np.full((n, rt.n_ground), 0.8),
+        blobs=Blobs(np.full((n, k), np.inf), np.zeros((n, k)), np.zeros((n, k, 3)), np.zeros((n, k), bool)),
+    )
+
+
+def _controller(**params) -> TaskPartition:
+    return TaskPartition(1, robot_type("footbot"), params, np.random.default_rng(0))
+
+
+def test_a_grip_updates_the_cost_of_the_last_subtask_and_selects_the_cheapest():
+    c = _controller()
+    m = c.memory
+    m["state"][0], m["has_subtask"][0], m["d_hat"][0], m["n_L"][0], m["sel"][0] = GRIP_WAIT, True, 4.0, 8, 4
+    m["theta_n"][0], m["theta_g"][0], m["theta_rw"][0] = 30.0, 10.0, 50.0
+    c.cost[0, :8] = [90.0, 200.0, 200.0, 200.0, 100.0, 200.0, 200.0, 200.0]
+    c.step(_observation(1, holding=True))
+    assert c.cost[0, 4] == pytest.approx(0.75 * 100.0 + 0.25 * 130.0)  # Eqs. 3-4
+    assert m["state"][0] == TO_NEST
+    assert c.report()["selected_L"][0] == np.inf  # L_np (90) is now the cheapest
+    assert m["theta_rw"][0] == 0.0 and m["theta_n"][0] == pytest.approx(0.1)  # a new subtask's clock
+
+
+def test_the_nest_raises_d_hat_and_new_lengths_join_with_random_costs():
+    c = _controller(initial_cost=[0.0, 1.0])
+    m = c.memory
+    m["state"][0], m["has_subtask"][0], m["sel"][0] = TO_NEST, True, 0
+    m["target"][0] = [0.0, 4.2]  # the pick-up point, 4.2 m away
+    obs = _observation(1, holding=True)
+    obs.ground[:] = 0.0  # the black nest
+    cmd = c.step(obs)
+    assert cmd.release[0]
+    assert m["d_hat"][0] == pytest.approx(4.2)
+    assert m["n_L"][0] == 9  # ceil(4.2 / 0.5)
+    assert m["state"][0] == RETURN
+    assert np.all((c.cost[0, 1:9] >= 0.0) & (c.cost[0, 1:9] < 1.0))
+    assert m["sel"][0] == 0  # 4.2 m travelled: L_np, the cost to update at the next grip
+
+
+@pytest.mark.parametrize("algorithm,L,expected", [("fixed", 1.5, 1.5), ("never_partition", 0.0, np.inf)])
+def test_fixed_lengths(algorithm, L, expected):
+    c = _controller(algorithm=algorithm, L=L)
+    c.memory["state"][0] = GRIP_WAIT
+    c.step(_observation(1, holding=True))
+    assert c.report()["selected_L"][0] == expected
+
+
+def test_random_init_goes_to_the_nest_first_then_keeps_one_length():
+    c = _controller(algorithm="random_init")
+    m = c.memory
+    m["state"][0] = GRIP_WAIT
+    c.step(_observation(1, holding=True))
+    assert c.report()["selected_L"][0] == np.inf  # the first trip: to the nest
+    m["target"][0] = [0.0, 4.0]
+    obs = _observation(1, holding=True)
+    obs.ground[:] = 0.0
+    c.step(obs)
+    assert m["d_hat"][0] == pytest.approx(4.4)  # D^ + 10 %
+    kept = set()
+    for _ in range(5):
+        m["state"][0] = GRIP_WAIT
+        c.step(_observation(1, holding=True))
+        kept.add(float(c.report()["selected_L"][0]))
+    assert len(kept) == 1
+
+
+def test_bad_params_name_the_key():
+    for params, key in [({"algorithm": "greedy"}, "algorithm"), ({"alpha": 0}, "alpha"), ({"L": -1}, "L")]:
+        with pytest.raises(ValueError, match=key):
+            TaskPartition.check_params(params, 4)
+
+
+# --- behaviours in a world ------------------------------------------------------------------------
+
+
+def _lone_robot(size=(5.0, 5.0), pose=(2.5, 2.5, 0.0), **params) -> World:
+    data = {
+        "run": {"control_period": 0.1},
+        "arena": {"size": list(size), "floor_grey": 0.8},
+        "swarm": [
+            {
+                "robot": "footbot",
+                "fidelity": "fast",
+                "count": 1,
+                "start_poses": [list(pose)],
+                "controller": "task_partition",
+                "params": params,
+            }
+        ],
+    }
+    return World(validate(data), seed=3)
+
+
+def test_neighbourhood_search_stays_within_its_radius_and_gives_up_at_60_s():
+    world = _lone_robot()
+    c = world.groups[0].controller
+    c.memory["state"][0] = SEARCH
+    c.memory["target"][0] = [0.0, 0.0]  # where the robot is (odometry starts at its pose)
+    start = world.poses()[0, :2].copy()
+    dist, states = [], []
+    for _ in range(700):
+        world.tick()
+        dist.append(np.linalg.norm(world.poses()[0, :2] - start))
+        states.append(int(c.state[0]))
+    states = np.asarray(states)
+    searching = np.flatnonzero(states == SEARCH)
+    # no drift: odometry is the truth; the edge turns it back (the turn takes a few cm)
+    assert max(dist[: len(searching)]) < 0.5 + 0.1
+    assert max(dist[: len(searching)]) > 0.35  # and it does explore the disc
+    assert len(searching) == pytest.approx(600, abs=2)  # 60 s without an object, then lost
+    assert states[-1] == EXPLORE and c.memory["lost"][0] == 1
+
+
+def test_a_robot_driving_into_a_wall_gives_up_after_30_s():
+    world = _lone_robot(pose=(2.5, 4.0, np.pi / 2))  # facing the north wall, 1 m away
+    c = world.groups[0].controller
+    c.memory["state"][0] = RETURN
+    c.memory["target"][0] = [3.0, 0.0]  # 3 m ahead in its odometry frame: beyond the wall
+    c.memory["best_dist"][0] = np.inf
+    touched, lost_at = None, None
+    for k in range(1, 800):
+        world.tick()
+        y = world.poses()[0, 1]
+        if touched is None and y > 4.8:  # at the wall (avoidance holds it a few cm off)
+            touched = k * 0.1
+        if c.state[0] == EXPLORE:
+            lost_at = k * 0.1
+            break
+    assert touched is not None and lost_at is not None
+    assert lost_at - touched == pytest.approx(30.0, abs=2.0)
+    assert c.memory["lost"][0] == 1
+
+
+def test_odometry_estimate_of_the_pick_up_point_diverges_as_algorithm_1_predicts():
+    """A robot that drives 'straight' (as it commands) for 4 m with mu = 0.02 ends on the arc of
+    radius b (1 + mu / 2) / mu; its odometry puts it 4 m straight ahead. The error of its estimate
+    of the point it left is the distance between the two."""
+    mu, v, t = 0.02, 0.1, 40.0
+    data = {
+        "run": {"control_period": 0.1},
+        "arena": {"size": [8.0, 8.0]},
+        "swarm": [
+            {"robot": "footbot", "count": 1, "fidelity": "fast", "start_poses": [[1.0, 2.0, 0.0]], "drift_mu": mu},
+        ],
+    }
+    world = World(validate(data))
+    g = world.groups[0]
+    b = g.rtype.wheel_separation
+    for _ in range(round(t / 0.1)):
+        world.actuate(g, Command(left=np.array([v]), right=np.array([v])))
+        world.advance()
+    true_disp = world.poses()[0, :2] - [1.0, 2.0]
+    odo_disp = g.actuators.odometry[0, :2]
+    radius = b * (1 + mu / 2) / mu
+    theta = v * (1 + mu / 2) * t / radius
+    arc = np.array([radius * np.sin(theta), radius * (1 - np.cos(theta))])
+    predicted = np.linalg.norm(arc - [v * t, 0.0])
+    assert np.linalg.norm(true_disp - odo_disp) == pytest.approx(predicted, rel=0.05)
+    assert predicted > 1.0  # about a metre over 4 m: what partitioning is for
+
+
+# --- the scenario ---------------------------------------------------------------------------------
+
+
+def _pini_world(**over) -> World:
+    sets = [f"{k}={v}" for k, v in over.items()]
+    return World(load_config(BASE, ["swarm.0.count=1", "swarm.0.controller=constant", "swarm.0.params={}", *sets]), seed=1)
+
+
+def _grip_object(world: World, obj: int, at) -> None:
+    """Put robot 0 at ``at`` (x, y, yaw) with object ``obj`` just in front, and grip it."""
+    g = world.groups[0]
+    world.set_poses(g, np.array([at]))
+    x, y, yaw = at
+    world.move_object(obj, (x + 0.13 * np.cos(yaw), y + 0.13 * np.sin(yaw)))
+    import mujoco
+
+    mujoco.mj_forward(world.model, world.data)
+    world.actuate(g, Command(left=np.zeros(1), right=np.zeros(1), grip=np.array([True])))
+    assert world.grippers.held[0] == obj
+
+
+def test_an_object_released_in_the_nest_is_counted_once_and_removed():
+    world = _pini_world()
+    sc = world.scenario
+    obj = int(sc.stock[0])  # a spare
+    _grip_object(world, obj, (3.35, 0.35, -np.pi / 2))  # in the nest, facing the wall
+    g = world.groups[0]
+    world.actuate(g, Command(left=np.zeros(1), right=np.zeros(1), release=np.array([True])))
+    assert sc.delivered == 1
+    assert obj in sc.stock
+    assert np.all(world.object_positions()[obj, :2] < 0)  # off the arena
+    world.actuate(g, Command(left=np.zeros(1), right=np.zeros(1), release=np.array([True])))
+    world.advance()
+    assert sc.delivered == 1
+    # released outside the nest, it stays where it is and is not counted
+    _grip_object(world, obj, (3.35, 2.0, 0.0))
+    world.actuate(g, Command(left=np.zeros(1), right=np.zeros(1), release=np.array([True])))
+    world.advance()
+    assert sc.delivered == 1 and sc.metrics(world)["objects_on_floor"] == 1
+    assert world.object_positions()[obj, 1] == pytest.approx(2.0, abs=0.03)
+
+
+def test_the_source_refills_a_position_its_object_left():
+    world = _pini_world()
+    sc = world.scenario
+    slot = 1
+    obj = int(sc.slot_obj[slot])
+    stock = len(sc.stock)
+    sx, sy = sc.slot_pos[slot]
+    _grip_object(world, obj, (sx - 0.13, sy, 0.0))
+    g = world.groups[0]
+    for _ in range(40):  # back away 0.4 m with it
+        world.actuate(g, Command(left=np.full(1, -0.1), right=np.full(1, -0.1)))
+        world.advance()
+        sc.before_step(world)
+    new = int(sc.slot_obj[slot])
+    assert new >= 0 and new != obj
+    assert len(sc.stock) == stock - 1
+    np.testing.assert_allclose(world.object_positions()[new, :2], sc.slot_pos[slot], atol=1e-6)
+
+
+def test_a_short_cost_based_run_forages_and_logs_its_choices(tmp_path):
+    cfg = load_config(BASE, ["swarm.0.count=6", "run.duration=900"])
+    world = World(cfg, seed=2)
+    mu = world.groups[0].actuators.mu
+    changes = np.zeros(6, int)
+    for _ in range(9000):
+        before = mu.copy()
+        world.tick()
+        changes += mu != before
+    out = world.scenario.final_metrics(world)
+    assert out["objects_delivered"] >= 3
+    partitions = [e for e in world.events if e["kind"] == "partition"]
+    grips = [e for e in world.events if e["kind"] == "grip"]
+    assert len(partitions) == len(grips) == out["selections"]
+    # the first choice of every robot is L_np: its table holds nothing else yet
+    first = {}
+    for e in partitions:
+        first.setdefault(e["robot"], e["detail"])
+    assert all(d.startswith("L=np n=1") for d in first.values())
+    # mu is redrawn at each grip (Alg. 1, lines 8-10), and only then
+    per_robot = np.array([sum(e["robot"] == name for e in grips) for name in world.groups[0].names])
+    np.testing.assert_array_equal(changes, per_robot)
