@@ -78,6 +78,9 @@ class Actuators:
         n = len(ring_geoms)
         self.mu = np.zeros(n)  # (n,) drift mu_noise
         self.odometry = np.zeros((n, 3))  # (n, 3) x, y (m), yaw (rad): the robot's own estimate
+        #: (n, 3) world pose where each robot's odometry frame starts (its pose at the last reset);
+        #: the world keeps it, for recordings (controllers never see it)
+        self.odometry_origin = np.zeros((n, 3))
         self.led_rgb = np.zeros((n, 3))  # (n, 3) ring colour, RGB in [0, 1]; all zero: off
         self.left = np.zeros(n)  # (n,) commanded (clipped) track speeds of the last tick, m/s
         self.right = np.zeros(n)

@@ -127,6 +127,13 @@ def _sweep_parser(sub) -> None:
         metavar="KEY=[V,...]",
         help="replace one grid entry, e.g. --grid 'swarm.0.params.m=[0, 8]' (repeatable)",
     )
+    sweep.add_argument(
+        "--case",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="run only the [[cases]] of this name (repeatable): a reduced design",
+    )
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
     _plugin_option(sweep)
 
@@ -156,8 +163,17 @@ def _list_parser(sub) -> None:
 def _report_parser(sub) -> None:
     report = sub.add_parser("report", help="write a study's reproduction report from sweep outputs")
     report.add_argument("study", type=Path, help="the study's folder, e.g. runs/brutschy2012")
-    report.add_argument("--from", dest="outputs", type=Path, nargs="+", required=True, help="sweep output folders")
-    report.add_argument("--figures", type=Path, help="where the PNG figures go (default: FIRST_OUTPUT/../figures)")
+    report.add_argument(
+        "--from",
+        dest="outputs",
+        type=Path,
+        nargs="+",
+        default=[],
+        help="sweep output folders to add to the study's result tables (none: regenerate from the committed tables)",
+    )
+    report.add_argument(
+        "--figures", type=Path, help="where the PNG figures go (default: FIRST_OUTPUT/../figures, or ./figures)"
+    )
 
 
 def _view_parser(sub) -> None:
@@ -242,7 +258,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         return EXIT_USAGE
     try:
         load_plugins(args.plugins)
-        sweep = load_sweep(args.sweep, args.repetitions, args.grid, args.plugins)
+        sweep = load_sweep(args.sweep, args.repetitions, args.grid, args.plugins, args.case)
         security = tls_security(args.tls_ca_file, args.tls_cert, args.tls_key)
         table = run_sweep(sweep, args.out, args.workers, args.scheduler, args.resume, args.quiet, security)
     except (ConfigError, PluginError, OutputBusy) as exc:
@@ -318,7 +334,7 @@ def cmd_report(args: argparse.Namespace) -> int:
                 f"swarm-mj report: {out} is not a finished sweep output (no sweep.json / runs.parquet)", file=sys.stderr
             )
             return EXIT_USAGE
-    figures = args.figures or args.outputs[0].resolve().parent / "figures"
+    figures = args.figures or (args.outputs[0].resolve().parent / "figures" if args.outputs else Path("figures"))
     path = REPORTS[name](args.study, list(args.outputs), figures)
     print(f"wrote {path}; figures in {figures}")
     return 0

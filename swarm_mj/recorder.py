@@ -10,6 +10,8 @@
     world/robots/<robot>/senses/<sense>      readings, with --record-senses
     world/trails                             every robot's last TRAIL_SAMPLES positions, per sample
     world/objects                            object positions per sample
+    world/odometry                           where each robot's odometry puts it, per sample
+    world/odometry_error                     a line from each robot to that estimate, per sample
     metrics/<name>                           the scenario's metrics, per sample
     events                                   grip, drop, transfer, task switch ... as a text log
     video                                    the rendered MP4, with --video
@@ -36,6 +38,9 @@ FLUSH_SAMPLES = 200
 FLUSH_SECONDS = 10.0
 #: Samples per send of the trails (one strip per robot and sample): bounds the batch's memory.
 TRAIL_CHUNK = 20
+
+#: Colour of the odometry estimates and their error lines, RGB.
+ODOMETRY_RGB = np.array([230, 60, 160], dtype=np.uint8)
 
 #: Colours of controller states (by state index), RGBA.
 PALETTE = np.array(
@@ -99,6 +104,7 @@ class Recorder:
         self._poses: list[np.ndarray] = []
         self._states: list[np.ndarray] = []
         self._objects: list[np.ndarray] = []
+        self._odometry: list[np.ndarray] = []
         self._metrics: list[dict[str, float]] = []
         self._senses: list[dict[str, np.ndarray]] = []
         self._senses_t: list[float] = []
@@ -208,6 +214,7 @@ class Recorder:
         self._poses.append(poses.copy())
         self._states.append(states.copy())
         self._objects.append(self.world.object_positions())
+        self._odometry.append(self.world.odometry_estimates())
         self._metrics.append(dict(metrics))
         if self.senses and senses:  # the readings the controllers last acted on (none before the first tick)
             self._senses_t.append(t)
@@ -284,6 +291,23 @@ class Recorder:
                 indexes=idx,
                 columns=rr.Points3D.columns(positions=objs.reshape(-1, 3)).partition([objs.shape[1]] * T),
             )
+        odo = np.stack(self._odometry)[:, :, :2]  # (T, N, 2)
+        odo3 = np.concatenate([odo, np.full((T, N, 1), 0.01)], axis=2)
+        rec.send_columns(
+            "world/odometry",
+            indexes=idx,
+            columns=rr.Points3D.columns(
+                positions=odo3.reshape(-1, 3), radii=np.full(T * N, 0.02), colors=np.tile(ODOMETRY_RGB, (T * N, 1))
+            ).partition([N] * T),
+        )
+        true3 = np.concatenate([poses[:, :, :2], np.full((T, N, 1), 0.01)], axis=2)
+        rec.send_columns(
+            "world/odometry_error",
+            indexes=idx,
+            columns=rr.LineStrips3D.columns(
+                strips=np.stack([true3, odo3], axis=2).reshape(-1, 2, 3), colors=np.tile(ODOMETRY_RGB, (T * N, 1))
+            ).partition([N] * T),
+        )
         for key in sorted({k for m in self._metrics for k in m}):
             vals = np.array([m.get(key, np.nan) for m in self._metrics], dtype=float)
             rec.send_columns(f"metrics/{key}", indexes=idx, columns=rr.Scalars.columns(scalars=vals))
@@ -302,6 +326,7 @@ class Recorder:
                     )
         self._history = list(full[-TRAIL_SAMPLES:])
         self._t, self._poses, self._states, self._objects, self._metrics = [], [], [], [], []
+        self._odometry = []
         self._senses, self._senses_t = [], []
         rec.flush()  # on disk: a killed run's recording is readable up to here
         self._flushed_at = time.monotonic()

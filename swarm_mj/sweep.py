@@ -114,7 +114,11 @@ def _key_exists(config: Config, key: str) -> bool:
 
 
 def load_sweep(
-    path: Path | str, repetitions: int | None = None, grid: list[str] = (), plugins: list[str] = ()
+    path: Path | str,
+    repetitions: int | None = None,
+    grid: list[str] = (),
+    plugins: list[str] = (),
+    only_cases: list[str] = (),
 ) -> Sweep:
     """Read and check a sweep file; errors name the key and what is allowed.
 
@@ -123,6 +127,7 @@ def load_sweep(
         grid: ``key=[v1, v2]`` assignments replacing (or adding) grid entries.
         plugins: the plugins (already loaded here) whose names the base may use; every run
             loads them too, on whichever worker it runs.
+        only_cases: run only the ``[[cases]]`` of these names (a reduced design).
     """
     path = Path(path)
     data = read_toml(path)
@@ -172,6 +177,13 @@ def load_sweep(
     cases = data.get("cases", [{}]) or [{}]
     if not isinstance(cases, list) or not all(isinstance(c, dict) for c in cases):
         raise SweepError(f"sweep {path}: cases = {cases!r} must be a list of tables ([[cases]])")
+    if only_cases:
+        names = [c.get("name") for c in cases]
+        missing = [n for n in only_cases if n not in names]
+        if missing:
+            shown = ", ".join(repr(n) for n in names if n is not None) or "none"
+            raise SweepError(f"sweep {path}: --case {missing[0]!r} is not a case of the file (cases: {shown})")
+        cases = [c for c in cases if c.get("name") in only_cases]
     for i, case in enumerate(cases):
         for key in case:
             if key != "name" and not _key_exists(base_config, key):

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import functools
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 
 import mujoco
 import numpy as np
@@ -21,7 +21,7 @@ from swarm_mj.arena import ArenaLayout, show_light, show_zones
 from swarm_mj.bodies import Group
 from swarm_mj.builder import build
 from swarm_mj.config import Config
-from swarm_mj.control import GRIP_NONE, GRIP_OK, Command, Observation
+from swarm_mj.control import GRIP_NONE, GRIP_OK, Command, Controller, Observation
 from swarm_mj.geometry import Shapes
 from swarm_mj.physics_check import check_step
 
@@ -32,14 +32,24 @@ class World:
     Args:
         config: the validated scenario (its names already resolved to classes).
         seed: overrides ``config.run.seed``.
+        controllers: group index -> a function of the group that returns the controller to drive
+            it instead of the configured one, in place before the first reset (``swarm_mj.env``'s
+            stand-in for an outside policy).
     """
 
-    def __init__(self, config: Config, seed: int | None = None):
+    def __init__(
+        self,
+        config: Config,
+        seed: int | None = None,
+        controllers: Mapping[int, Callable[[Group], Controller]] | None = None,
+    ):
         self.config = config
         self.seed = config.run.seed if seed is None else seed
         parts = build(config, self.seed)
         self.model, self.data, self.spec = parts.model, parts.data, parts.spec
         self.layout, self.groups, self.objects = parts.layout, parts.groups, parts.objects
+        for index, make in (controllers or {}).items():
+            self.groups[index].controller = make(self.groups[index])
         self.grippers, self.senses, self.scenario = parts.grippers, parts.senses, parts.scenario
         self.control_period = config.run.control_period
         self.substeps = config.run.substeps
@@ -47,7 +57,11 @@ class World:
         #: phase name -> wall seconds, added to by ``tick`` when not None
         self.timer: dict[str, float] | None = None
         self._phases: list[tuple[str, Callable[[], None]]] = [("scenario", lambda: self.scenario.before_step(self))]
+        #: group index -> position of its "controllers" phase in ``_phases`` (where ``swarm_mj.env``
+        #: hands a group's decision to an outside policy)
+        self.decision_phase: dict[int, int] = {}
         for g in self.groups:
+            self.decision_phase[g.index] = len(self._phases) + 1
             self._phases += [
                 ("sensors", functools.partial(self.observe, g)),
                 ("controllers", functools.partial(self._decide, g)),
@@ -77,6 +91,8 @@ class World:
         #: (time, layout) each time the floor zones changed during the run (``set_layout``)
         self.layout_changes: list[tuple[float, ArenaLayout]] = []
         self.scenario.initialize_episode(self)
+        for g in self.groups:  # odometry starts where the robots stand now
+            g.actuators.odometry_origin = self.group_poses(g)
 
     # --- world truth ---------------------------------------------------------------------------
 
@@ -96,6 +112,18 @@ class World:
     def poses(self) -> np.ndarray:
         """World truth: (N, 3) poses of all robots, in global robot order."""
         return np.vstack([self.group_poses(g) for g in self.groups])
+
+    def odometry_estimates(self) -> np.ndarray:
+        """(N, 3) where each robot's odometry puts it in the world: its odometry pose composed
+        with the world pose its odometry frame started from (for recordings and analysis)."""
+        out = []
+        for g in self.groups:
+            o, e = g.actuators.odometry_origin, g.actuators.odometry
+            c, s = np.cos(o[:, 2]), np.sin(o[:, 2])
+            x = o[:, 0] + c * e[:, 0] - s * e[:, 1]
+            y = o[:, 1] + s * e[:, 0] + c * e[:, 1]
+            out.append(np.column_stack([x, y, np.arctan2(np.sin(o[:, 2] + e[:, 2]), np.cos(o[:, 2] + e[:, 2]))]))
+        return np.vstack(out)
 
     def object_positions(self) -> np.ndarray:
         """World truth: (M, 3) object positions, m."""
@@ -212,6 +240,9 @@ class World:
         """Actuation phase: the gripper (as the scenario decides), then LEDs, odometry and tracks."""
         acts = group.actuators
         acts.grip_result[:] = GRIP_NONE
+        if cmd.odometry_reset is not None and np.any(cmd.odometry_reset):
+            rows = np.flatnonzero(np.asarray(cmd.odometry_reset, bool))
+            acts.odometry_origin[rows] = self.group_poses(group)[rows]
         if cmd.release is not None and np.any(cmd.release):
             self.scenario.release(self, group, np.flatnonzero(np.asarray(cmd.release, bool)))
         if cmd.grip is not None and np.any(cmd.grip):

@@ -20,7 +20,6 @@ ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "runs" / "examples" / "footbots.toml"
 
 
-
 def _write(tmp_path: Path, text: str) -> Path:
     path = tmp_path / "scenario.toml"
     path.write_text(text)
@@ -121,6 +120,35 @@ def test_recording_holds_the_trajectories(recorded):
     np.testing.assert_allclose(ends, final[["x", "y"]].to_numpy(), atol=1e-5)
     # every robot's body has a colour (sent with its first sample and where its state changes)
     assert all(df[f"/world/robots/{name}/body:Cylinders3D:colors"].notna().any() for name in robots)
+
+
+def test_recording_shows_where_odometry_puts_each_robot(recorded):
+    """world/odometry: each robot's start pose composed with its odometry, beside its true pose
+    (the drift of footbots.toml makes the two part)."""
+    import rerun.chunk as rc
+
+    traj = pd.read_parquet(recorded / "trajectories.parquet")
+    store = rc.RrdReader(recorded / "recording.rrd").stream().collect()
+    df = store.reader("sim_time", contents="/world/odometry").to_pandas()
+    col = "/world/odometry:Points3D:positions"
+    rows = df[df[col].notna()]
+    robots = sorted(traj.robot.unique())
+    last = np.stack(rows[col].iloc[-1])[:, :2]
+    start = traj[traj.t == traj.t.min()].set_index("robot").loc[robots]
+    end = traj[traj.t == traj.t.max()].set_index("robot").loc[robots]
+    yaw0 = start.yaw.to_numpy() - start.odom_yaw.to_numpy()  # the odometry frame's heading
+    c, s = np.cos(yaw0), np.sin(yaw0)
+    x0 = start.x.to_numpy() - (c * start.odom_x - s * start.odom_y).to_numpy()
+    y0 = start.y.to_numpy() - (s * start.odom_x + c * start.odom_y).to_numpy()
+    expected = np.column_stack(
+        [
+            x0 + c * end.odom_x.to_numpy() - s * end.odom_y.to_numpy(),
+            y0 + s * end.odom_x.to_numpy() + c * end.odom_y.to_numpy(),
+        ]
+    )
+    np.testing.assert_allclose(last, expected, atol=2e-3)
+    error = np.linalg.norm(last - end[["x", "y"]].to_numpy(), axis=1)
+    assert np.median(error) > 0.01  # drift: the estimate is not the truth
 
 
 def _read_video(path: Path) -> tuple[list[np.ndarray], dict]:

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import cli, free_port, stop_all
+from conftest import ROOT, cli, free_port, stop_all
 
 DATA = Path(__file__).resolve().parent / "data"
 SWEEP = DATA / "tiny_sweep.toml"
@@ -262,3 +262,16 @@ def test_sweep_killed_at_random_moments_resumes_to_the_same_table(tmp_path):
     pd.testing.assert_frame_equal(
         _comparable(pd.read_parquet(out / "runs.parquet")), _comparable(pd.read_parquet(full / "runs.parquet"))
     )
+
+
+def test_only_named_cases_run(tmp_path):
+    from swarm_mj.sweep import SweepError, load_sweep
+
+    path = ROOT / "runs" / "pini2013" / "fig10_small.toml"
+    sweep = load_sweep(path, repetitions=1, only_cases=["cost-based", "never partition"])
+    assert {p["name"] for p in sweep.points} == {"cost-based", "never partition"}
+    assert len(sweep.points) == 2 * 3  # the two cases times the grid's three swarm sizes
+    with pytest.raises(SweepError, match="'greedy' is not a case"):
+        load_sweep(path, only_cases=["greedy"])
+    assert cli("sweep", path, "--out", tmp_path / "bad", "--quiet", "--case", "greedy") == 2
+    assert not (tmp_path / "bad").exists()

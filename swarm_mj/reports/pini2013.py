@@ -1,0 +1,623 @@
+"""Pini et al. 2013 reproduction report: the basic properties (Figs. 7-9), the environment size
+(Figs. 10-11), the source distance (Fig. 12), exploration against exploitation (Figs. 13-14) and
+the fidelity check, each finding of the paper beside ours with the runs behind it.
+
+``write_report`` first extracts the sweep outputs it is given (any of the ``runs/pini2013``
+sweeps, recognised by the ``name`` in their sweep.json) into the study's compressed result
+tables, ``results/runs.csv.gz`` (one row per run: the condition and the final metrics) and
+``results/selections.csv.gz`` (how often each partition length was chosen per quarter of each
+run); it then writes REPORT.md from those tables alone, so the committed tables regenerate it
+(``swarm-mj report runs/pini2013``, no ``--from``). Outputs given again replace their sweep's rows.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from swarm_mj import plots
+from swarm_mj.config import read_toml, set_dotted, validate
+from swarm_mj.sweep import load_results
+
+plt = plots.plt
+
+SIGMA_BAR = 0.0134
+#: the algorithms in the order the figures show them
+ALGORITHMS = ["fixed", "never_partition", "random_init", "cost_based"]
+RUN_COLUMNS = [
+    "sweep",
+    "case",
+    "algorithm",
+    "L",
+    "epsilon",
+    "alpha",
+    "N",
+    "sigma",
+    "arena",
+    "D",
+    "duration_h",
+    "fidelity",
+    "seed",
+    "objects_delivered",
+    "objects_delivered_first_half",
+    "objects_delivered_second_half",
+    "transfers_per_object",
+    "times_lost",
+    "random_walk_time",
+    "wall_seconds",
+]
+#: the paper's findings, figure by figure (Sect. 5), as the text states them
+PAPER = {
+    "fig7_best_fixed": "for each N the best fixed L shrinks as sigma grows; for each sigma, as N grows",
+    "fig7_never": "never partition is best or near best at low noise and small N, behind in large swarms",
+    "fig7_cost": "cost-based performs well in most conditions (near the best fixed L), ahead of random_init",
+    "fig8_9": "the selected L shifts lower with larger N; at 0.5 sigma_bar higher than at sigma_bar",
+    "fig10_11": "cost-based performs well in both environments; the larger one gets lower L",
+    "fig12": "D = 6 m: cost-based close to or below random_init",
+    "fig14": "after the perception change eps = 0.3 and 0.6 move their peak to longer L (2.0 -> 3.5 m), eps = 0 not",
+}
+
+
+# --- extraction: sweep outputs -> committed tables -----------------------------------------------
+
+
+def _condition(study: Path, sweep: dict, row: pd.Series) -> dict:
+    """The run's condition (N, sigma, arena ...) from its sweep's base file and its overrides."""
+    data = read_toml(study / sweep["base"])
+    for key in sweep["keys"]:
+        if key == "name":
+            continue
+        value = row[key]
+        if isinstance(value, str) and value[:1] in "{[":
+            value = json.loads(value)
+        elif isinstance(value, np.generic):
+            value = value.item()
+        set_dotted(data, key, value)
+    cfg = validate(data)
+    s = cfg.swarm[0]
+    p = {**s.controller_class.PARAMS, **s.params}
+    layout = cfg.arena.layout()
+    return {
+        "sweep": sweep["name"],
+        "case": row.get("name", p["algorithm"]),
+        "algorithm": p["algorithm"],
+        "L": float(p["L"]) if p["algorithm"] == "fixed" else float("nan"),
+        "epsilon": float(p["epsilon"]),
+        "alpha": float(p["alpha"]),
+        "N": s.count,
+        "sigma": s.drift_sigma,
+        "arena": cfg.arena.preset,
+        "D": float(layout.params.get("source_distance", float("nan"))),
+        "duration_h": cfg.run.duration / 3600.0,
+        "fidelity": s.fidelity,
+        "seed": int(row["seed"]),
+    }
+
+
+def extract(study: Path, outputs: list[Path], results: Path) -> None:
+    """Add the runs of ``outputs`` to ``results``/runs.csv.gz and selections.csv.gz (replacing
+    earlier rows of the same sweeps)."""
+    if not outputs:
+        return
+    results.mkdir(parents=True, exist_ok=True)
+    runs_path, sel_path = results / "runs.csv.gz", results / "selections.csv.gz"
+    runs = pd.read_csv(runs_path) if runs_path.exists() else pd.DataFrame(columns=RUN_COLUMNS)
+    sels = pd.read_csv(sel_path) if sel_path.exists() else pd.DataFrame()
+    for out in outputs:
+        sweep = json.loads((Path(out) / "sweep.json").read_text())
+        table, _ = load_results(Path(out))
+        table = table[table.status == "ok"]
+        rows, sel_rows = [], []
+        for _, row in table.iterrows():
+            cond = _condition(study, sweep, row)
+            rows.append({**cond, **{c: float(row[c]) for c in RUN_COLUMNS if c in row and c not in cond}})
+            for col in row.index:
+                if col.startswith("selected_q") and np.isfinite(row[col]) and row[col] > 0:
+                    q, key = col.removeprefix("selected_q").split("_", 1)
+                    length = math.inf if key == "np" else int(key) / 100.0
+                    sel_rows.append({**cond, "quarter": int(q), "L_sel": length, "count": int(row[col])})
+        runs = pd.concat([runs[runs.sweep != sweep["name"]], pd.DataFrame(rows, columns=RUN_COLUMNS)])
+        if len(sels):
+            sels = sels[sels.sweep != sweep["name"]]
+        sels = pd.concat([sels, pd.DataFrame(sel_rows)])
+    order = ["sweep", "case", "N", "sigma", "arena", "D", "fidelity", "seed"]
+    runs.sort_values(order).to_csv(runs_path, index=False, float_format="%.6g")
+    sels.sort_values(order + ["quarter", "L_sel"]).to_csv(sel_path, index=False, float_format="%.6g")
+
+
+# --- helpers ----------------------------------------------------------------------------------------
+
+
+def _sigma_label(sigma: float) -> str:
+    return "0" if sigma == 0 else f"{sigma / SIGMA_BAR:.2g} sigma_bar"
+
+
+def _runs_note(t: pd.DataFrame) -> str:
+    """What the rows are: conditions, seeds, duration, fidelity."""
+    seeds = t.groupby(["case", "N", "sigma", "arena", "D", "fidelity"]).seed.nunique()
+    hours = sorted(t.duration_h.unique())
+    return (
+        f"{len(t)} runs: {len(seeds)} conditions x {seeds.min()}-{seeds.max()} seeds, "
+        f"{'/'.join(f'{h:g}' for h in hours)} simulated h each, {'/'.join(sorted(t.fidelity.unique()))} fidelity"
+    )
+
+
+def _medians(t: pd.DataFrame, by: list[str], value: str = "objects_delivered") -> pd.Series:
+    return t.groupby(by)[value].median()
+
+
+def _mean_selected(s: pd.DataFrame, d_np: float) -> float:
+    """Mean selected length (m) of selection rows, L_np counted as ``d_np`` (the distance D)."""
+    if s.empty:
+        return float("nan")
+    lengths = np.where(np.isfinite(s.L_sel), s.L_sel, d_np)
+    return float(np.average(lengths, weights=s["count"]))
+
+
+def _boxes(ax, t: pd.DataFrame, group: str, cases: list[str], title: str) -> None:
+    """Box plots of delivered objects: one group of boxes per value of ``group``, one box per case."""
+    groups = sorted(t[group].unique())
+    width = 0.8 / max(len(cases), 1)
+    for k, case in enumerate(cases):
+        data = [t[(t[group] == g) & (t.case == case)].objects_delivered.to_numpy() for g in groups]
+        pos = np.arange(len(groups)) + (k - (len(cases) - 1) / 2) * width
+        keep = [i for i, d in enumerate(data) if len(d)]
+        if not keep:
+            continue
+        bp = ax.boxplot([data[i] for i in keep], positions=pos[keep], widths=width * 0.85, patch_artist=True)
+        for patch in bp["boxes"]:
+            patch.set_facecolor(f"C{k}")
+        ax.plot([], [], color=f"C{k}", lw=6, label=case)
+    ax.set_xticks(range(len(groups)), [f"{g:g}" if isinstance(g, float) else str(g) for g in groups])
+    ax.set_xlabel(group)
+    ax.set_ylabel("objects delivered")
+    ax.set_title(title, fontsize=9)
+
+
+def _histograms(path: Path, s: pd.DataFrame, rows: list, row_key: str, quarters: list[int], title: str) -> None:
+    """Share of selections of each L (rows x quarters), as the paper's Figs. 8, 9, 11 and 14."""
+    lengths = sorted(s.L_sel.unique()) if len(s) else []
+    labels = ["np" if not np.isfinite(v) else f"{v:g}" for v in lengths]
+    fig, axes = plt.subplots(
+        len(rows), len(quarters), figsize=(2.4 * len(quarters), 1.6 * len(rows) + 0.6), squeeze=False
+    )
+    for i, r in enumerate(rows):
+        for j, q in enumerate(quarters):
+            ax = axes[i, j]
+            g = s[(s[row_key] == r) & (s.quarter == q)]
+            counts = np.array([g[g.L_sel == v]["count"].sum() for v in lengths], float)
+            share = counts / counts.sum() * 100 if counts.sum() else counts
+            ax.bar(range(len(lengths)), share, color="0.4")
+            ax.set_xticks(range(len(lengths)), labels, fontsize=6)
+            ax.set_ylim(0, 100)
+            ax.tick_params(labelsize=6)
+            if i == 0:
+                ax.set_title(f"quarter {q}", fontsize=8)
+            if j == 0:
+                ax.set_ylabel(f"{row_key} = {r:g}\n% selected" if isinstance(r, float | int) else str(r), fontsize=7)
+    fig.suptitle(title, fontsize=9)
+    plots.save(fig, path)
+
+
+# --- the sections --------------------------------------------------------------------------------
+
+
+def _section_basic(t: pd.DataFrame, s: pd.DataFrame, figures: Path) -> tuple[list[str], dict[str, str]]:
+    lines = ["## Sect. 5.1, Figs. 7-9: basic properties", ""]
+    status: dict[str, str] = {}
+    basic = t[t.sweep == "pini2013_basic"]
+    if basic.empty:
+        return lines + ["(not run: `swarm-mj sweep runs/pini2013/fig7.toml`)", ""], status
+    lines += [f"`fig7.toml`, {_runs_note(basic)}. Median objects delivered per condition:", ""]
+    cases = [c for c in basic.case.unique()]
+    fixed = sorted(c for c in cases if c.startswith("fixed"))
+    order = fixed + [c for c in ("never partition", "random init", "cost-based") if c in cases]
+    med = _medians(basic, ["N", "sigma", "case"])
+    conds = sorted({(n, sg) for n, sg, _ in med.index})
+    lines += ["| N | sigma | " + " | ".join(order) + " | best fixed L |", "|---|---|" + "---|" * (len(order) + 1)]
+    best_L: dict[tuple, float] = {}
+    for n, sg in conds:
+        vals = [med.get((n, sg, c), float("nan")) for c in order]
+        fixed_vals = {float(c.split()[1]): med.get((n, sg, c), float("nan")) for c in fixed}
+        if fixed_vals and np.any(np.isfinite(list(fixed_vals.values()))):
+            best_L[(n, sg)] = max(fixed_vals, key=lambda k: -np.inf if np.isnan(fixed_vals[k]) else fixed_vals[k])
+        shown = " | ".join("" if np.isnan(v) else f"{v:.0f}" for v in vals)
+        lines.append(f"| {n} | {_sigma_label(sg)} | {shown} | {best_L.get((n, sg), float('nan')):g} |")
+    lines.append("")
+    # Fig. 7 figure: the two noise levels of the paper
+    sigmas = sorted(basic.sigma.unique())
+    fig, axes = plt.subplots(len(sigmas), 1, figsize=(7, 3 * len(sigmas)), squeeze=False)
+    for ax, sg in zip(axes[:, 0], sigmas, strict=True):
+        sub = basic[basic.sigma == sg]
+        best = {n: f"fixed {best_L[(n, sg)]:g}" for n in sub.N.unique() if (n, sg) in best_L}
+        sub = sub.assign(case=[("best fixed" if best.get(n) == c else c) for n, c in zip(sub.N, sub.case, strict=True)])
+        _boxes(
+            ax, sub, "N", ["best fixed", "never partition", "random init", "cost-based"], f"sigma = {_sigma_label(sg)}"
+        )
+        ax.legend(fontsize=7)
+    plots.save(fig, figures / "pini2013_fig7.png")
+    lines += ["Figure `pini2013_fig7.png` (as the paper's Fig. 7: the best fixed L of each condition).", ""]
+
+    # finding 1: the best fixed L against sigma and N
+    checks = []
+    for n in sorted({n for n, _ in best_L}):
+        ls = [best_L[(n, sg)] for sg in sigmas if (n, sg) in best_L]
+        checks.append(all(b <= a for a, b in zip(ls, ls[1:], strict=False)))
+    for sg in sigmas:
+        ls = [best_L[(n, sg)] for n in sorted({n for n, _ in best_L}) if (n, sg) in best_L]
+        checks.append(all(b <= a for a, b in zip(ls, ls[1:], strict=False)))
+    held = sum(checks)
+    status["fig7_best_fixed"] = _verdict(held, len(checks), f"{held} of {len(checks)} rows/columns non-increasing")
+    # finding 2: never partition
+    never_lines = []
+    small, large = min(basic.N), max(basic.N)
+    low = min(s_ for s_ in sigmas if s_ > 0) if any(s_ > 0 for s_ in sigmas) else sigmas[0]
+    best_small = max(med.get((small, low, c), -np.inf) for c in order)
+    never_small = med.get((small, low, "never partition"), float("nan"))
+    near_small = never_small >= 0.9 * best_small
+    behind_large = all(
+        med.get((large, sg, "never partition"), np.inf) < max(med.get((large, sg, c), -np.inf) for c in fixed)
+        for sg in sigmas
+    )
+    never_lines.append(
+        f"never partition at N = {small}, sigma = {_sigma_label(low)}: {never_small:.0f} against the best "
+        f"{best_small:.0f} ({'near best' if near_small else 'not near best'}, criterion >= 90 %); at N = {large} "
+        f"{'behind' if behind_large else 'not behind'} the best fixed partition at every sigma"
+    )
+    status["fig7_never"] = _verdict(int(near_small) + int(behind_large), 2, never_lines[-1])
+    # finding 3: cost-based against the best fixed and random_init
+    within, ahead, total = 0, 0, 0
+    for n, sg in conds:
+        cb = med.get((n, sg, "cost-based"), float("nan"))
+        if np.isnan(cb) or (n, sg) not in best_L:
+            continue
+        total += 1
+        within += cb >= 0.9 * med[(n, sg, f"fixed {best_L[(n, sg)]:g}")]
+        ahead += cb > med.get((n, sg, "random init"), np.inf)
+    detail = (
+        f"cost-based within 10 % of the best fixed L in {within} of {total} conditions, ahead of random_init in {ahead}"
+    )
+    status["fig7_cost"] = _verdict(int(within > total / 2) + int(ahead > total / 2), 2, detail)
+    lines += [
+        "Findings (the paper's text, Sect. 5.1):",
+        "",
+        f"- {PAPER['fig7_best_fixed']}: best fixed L per row above; {status['fig7_best_fixed']}.",
+        f"- {PAPER['fig7_never']}: {never_lines[-1]}.",
+        f"- {PAPER['fig7_cost']}: {detail}.",
+        "",
+    ]
+    # Figs. 8-9: the cost-based selections
+    cost = s[(s.sweep.isin(["pini2013_basic", "pini2013_basic_cost"])) & (s.algorithm == "cost_based")]
+    cost = cost.drop_duplicates(["sweep", "N", "sigma", "seed", "quarter", "L_sel"])
+    fig_lines, held, total = [], 0, 0
+    mean_q4: dict[tuple, float] = {}
+    for sg in sorted(cost.sigma.unique()):
+        sub = cost[cost.sigma == sg]
+        ns = sorted(sub.N.unique())
+        name = "fig8" if math.isclose(sg, SIGMA_BAR) else ("fig9" if math.isclose(sg, SIGMA_BAR / 2) else None)
+        if name:
+            _histograms(
+                figures / f"pini2013_{name}.png",
+                sub,
+                ns,
+                "N",
+                [1, 2, 3, 4],
+                f"cost-based, sigma = {_sigma_label(sg)}: share of each L selected per quarter",
+            )
+        for n in ns:
+            q4 = sub[(sub.N == n) & (sub.quarter == 4)]
+            mean_q4[(n, sg)] = _mean_selected(q4, 4.0)
+            count, runs = int(q4["count"].sum()), q4.seed.nunique()
+            fig_lines.append(f"| {n} | {_sigma_label(sg)} | {mean_q4[(n, sg)]:.2f} | {_mode(q4)} | {count} | {runs} |")
+    lines += [
+        "### Figs. 8-9: partition lengths the cost-based robots select",
+        "",
+        "Last quarter of the runs (L_np counted as D = 4 m in the mean); figures `pini2013_fig8.png` "
+        "(sigma_bar) and `pini2013_fig9.png` (0.5 sigma_bar), each a row per N and a column per quarter.",
+        "",
+        "| N | sigma | mean L selected (m) | most selected | selections | runs |",
+        "|---|---|---|---|---|---|",
+        *fig_lines,
+        "",
+    ]
+    for sg in {sg for _, sg in mean_q4}:
+        ns = sorted(n for n, s_ in mean_q4 if s_ == sg)
+        if len(ns) > 1:
+            total += 1
+            held += mean_q4[(ns[-1], sg)] < mean_q4[(ns[0], sg)]
+    for n in {n for n, _ in mean_q4}:
+        if (n, SIGMA_BAR) in mean_q4 and (n, SIGMA_BAR / 2) in mean_q4:
+            total += 1
+            held += mean_q4[(n, SIGMA_BAR / 2)] > mean_q4[(n, SIGMA_BAR)]
+    status["fig8_9"] = _verdict(
+        held, total, f"{held} of {total} comparisons (largest N lower than smallest; 0.5 sigma_bar above sigma_bar)"
+    )
+    lines += [f"{PAPER['fig8_9']}: {status['fig8_9']}.", ""]
+    return lines, status
+
+
+def _mode(q: pd.DataFrame) -> str:
+    if q.empty:
+        return "-"
+    c = q.groupby("L_sel")["count"].sum()
+    v = c.idxmax()
+    return "np" if not np.isfinite(v) else f"{v:g}"
+
+
+def _verdict(held: int, total: int, detail: str) -> str:
+    if total == 0:
+        return "not run"
+    word = "reproduced" if held == total else ("partly" if held > 0 else "not reproduced")
+    return f"{word} ({detail})"
+
+
+def _reference_section(
+    t: pd.DataFrame, sweeps: list[str], group: str, title: str, figure: Path
+) -> tuple[list[str], pd.Series]:
+    sub = t[t.sweep.isin(sweeps)]
+    lines = [title, ""]
+    if sub.empty:
+        return lines + ["(not run)", ""], pd.Series(dtype=float)
+    lines += [f"{', '.join(f'`{w}`' for w in sweeps)}: {_runs_note(sub)}. Median objects delivered:", ""]
+    cases = [c for c in ("fixed 1.0", "fixed 2.0", "fixed 3.0", "never partition", "random init", "cost-based")]
+    cases = [c for c in cases if c in set(sub.case)]
+    med = _medians(sub, [group, "N", "case"])
+    keys = sorted({(g, n) for g, n, _ in med.index})
+    lines += [f"| {group} | N | " + " | ".join(cases) + " |", "|---|---|" + "---|" * len(cases)]
+    for g, n in keys:
+        lines.append(f"| {g} | {n} | " + " | ".join(f"{med.get((g, n, c), float('nan')):.0f}" for c in cases) + " |")
+    lines.append("")
+    groups = sorted(sub[group].unique())
+    fig, axes = plt.subplots(len(groups), 1, figsize=(7, 3 * len(groups)), squeeze=False)
+    for ax, g in zip(axes[:, 0], groups, strict=True):
+        _boxes(ax, sub[sub[group] == g], "N", cases, f"{group} = {g}")
+        ax.legend(fontsize=7)
+    plots.save(fig, figure)
+    return lines, med
+
+
+def _section_environment(t: pd.DataFrame, s: pd.DataFrame, figures: Path) -> tuple[list[str], dict[str, str]]:
+    lines, med = _reference_section(
+        t,
+        ["pini2013_fig10_small", "pini2013_fig10_huge"],
+        "arena",
+        "## Sect. 5.2, Figs. 10-11: the size of the environment",
+        figures / "pini2013_fig10.png",
+    )
+    status: dict[str, str] = {}
+    if med.empty:
+        return lines, status
+    held, total, mean_q4 = 0, 0, {}
+    for (arena, n), _ in med.groupby(level=[0, 1]):
+        cb = med.get((arena, n, "cost-based"), float("nan"))
+        refs = [
+            med.get((arena, n, c), float("nan")) for c in ("fixed 1.0", "fixed 2.0", "fixed 3.0", "never partition")
+        ]
+        best = np.nanmax(refs) if np.any(np.isfinite(refs)) else float("nan")
+        if np.isfinite(cb) and np.isfinite(best):
+            total += 1
+            held += cb >= 0.9 * best
+    sel = s[s.sweep.isin(["pini2013_fig10_small", "pini2013_fig10_huge"]) & (s.algorithm == "cost_based")]
+    rows = []
+    for arena in sorted(sel.arena.unique()):
+        for n in sorted(sel.N.unique()):
+            q4 = sel[(sel.arena == arena) & (sel.N == n) & (sel.quarter == 4)]
+            mean_q4[(arena, n)] = _mean_selected(q4, 4.0)
+            rows.append(f"| {arena} | {n} | {mean_q4[(arena, n)]:.2f} | {_mode(q4)} |")
+    if len(sel):
+        _histograms(
+            figures / "pini2013_fig11.png",
+            sel.assign(row=sel.arena + " N=" + sel.N.astype(str)),
+            sorted((sel.arena + " N=" + sel.N.astype(str)).unique()),
+            "row",
+            [4],
+            "cost-based, last quarter: share of each L selected",
+        )
+    lower = [
+        mean_q4[("pini2013-huge", n)] < mean_q4[("pini2013-small", n)]
+        for n in sorted(sel.N.unique())
+        if ("pini2013-huge", n) in mean_q4 and ("pini2013-small", n) in mean_q4
+    ]
+    lines += [
+        "Figure `pini2013_fig10.png`. Cost-based selections in the last quarter (figure `pini2013_fig11.png`):",
+        "",
+        "| arena | N | mean L selected (m; L_np as 4 m) | most selected |",
+        "|---|---|---|---|",
+        *rows,
+        "",
+    ]
+    detail = (
+        f"cost-based within 10 % of the best reference in {held} of {total} conditions; "
+        f"the huge arena's mean L lower than the small one's for {sum(lower)} of {len(lower)} N"
+    )
+    status["fig10_11"] = _verdict(int(held > total / 2) + int(sum(lower) > len(lower) / 2), 2, detail)
+    lines += [f"{PAPER['fig10_11']}: {detail}.", ""]
+    return lines, status
+
+
+def _section_distance(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict[str, str]]:
+    lines, med = _reference_section(
+        t, ["pini2013_fig12"], "D", "## Sect. 5.3, Fig. 12: the source-to-nest distance", figures / "pini2013_fig12.png"
+    )
+    status: dict[str, str] = {}
+    if med.empty:
+        return lines, status
+    close = []
+    for (d, n), _ in med.groupby(level=[0, 1]):
+        if d == 6.0:
+            cb, ri = med.get((d, n, "cost-based"), np.nan), med.get((d, n, "random init"), np.nan)
+            if np.isfinite(cb) and np.isfinite(ri):
+                close.append((n, cb, ri, cb <= 1.1 * ri))
+    detail = "; ".join(f"N = {n}: cost-based {cb:.0f}, random_init {ri:.0f}" for n, cb, ri, _ in close)
+    held = sum(c[3] for c in close)
+    status["fig12"] = _verdict(held, len(close), f"{held} of {len(close)} N within 10 % above or below ({detail})")
+    lines += ["Figure `pini2013_fig12.png`.", "", f"{PAPER['fig12']}: {status['fig12']}.", ""]
+    return lines, status
+
+
+def _section_exploration(t: pd.DataFrame, s: pd.DataFrame, figures: Path) -> tuple[list[str], dict[str, str]]:
+    sub = t[t.sweep == "pini2013_fig13"]
+    lines = ["## Sect. 5.4, Figs. 13-14: exploration against exploitation", ""]
+    status: dict[str, str] = {}
+    if sub.empty:
+        return lines + ["(not run: `swarm-mj sweep runs/pini2013/fig13.toml`)", ""], status
+    sub = sub.assign(case=[c for c in sub.case])
+    lines += [
+        f"`fig13.toml`: {_runs_note(sub)}; the camera range grows from 0.5 to 1.2 m at half time. "
+        "Median objects delivered in each half:",
+        "",
+        "| N | case | first half | second half |",
+        "|---|---|---|---|",
+    ]
+    for (n, case), g in sub.groupby(["N", "case"]):
+        lines.append(
+            f"| {n} | {case} | {g.objects_delivered_first_half.median():.0f} | "
+            f"{g.objects_delivered_second_half.median():.0f} |"
+        )
+    lines.append("")
+    ns = sorted(sub.N.unique())
+    cases = sorted(sub.case.unique())
+    fig, axes = plt.subplots(len(ns), 2, figsize=(10, 3 * len(ns)), squeeze=False)
+    for i, n in enumerate(ns):
+        for j, half in enumerate(("objects_delivered_first_half", "objects_delivered_second_half")):
+            g = sub[sub.N == n].assign(objects_delivered=lambda d, h=half: d[h], one="all")
+            _boxes(axes[i, j], g, "one", cases, f"N = {n}, {'first' if j == 0 else 'second'} half")
+    axes[0, 0].legend(fontsize=6)
+    plots.save(fig, figures / "pini2013_fig13.png")
+    sel = s[(s.sweep == "pini2013_fig13") & (s.algorithm == "cost_based")]
+    rows, held, total = [], 0, 0
+    for n in sorted(sel.N.unique()):
+        g = sel[sel.N == n]
+        _histograms(
+            figures / f"pini2013_fig14_N{n}.png",
+            g,
+            sorted(g.epsilon.unique()),
+            "epsilon",
+            [2, 4],
+            f"N = {n}: share of each L selected in the second and last quarters",
+        )
+        for eps in sorted(g.epsilon.unique()):
+            q2 = _mean_selected(g[(g.epsilon == eps) & (g.quarter == 2)], 4.0)
+            q4 = _mean_selected(g[(g.epsilon == eps) & (g.quarter == 4)], 4.0)
+            moved = q4 > q2 + 0.25
+            rows.append(f"| {n} | {eps:g} | {q2:.2f} | {q4:.2f} | {'yes' if moved else 'no'} |")
+            total += 1
+            held += moved if eps > 0 else not moved
+    lines += [
+        "Figure `pini2013_fig13.png`; selections (figures `pini2013_fig14_N*.png`):",
+        "",
+        "| N | epsilon | mean L, 2nd quarter (m) | mean L, last quarter | moved longer (> +0.25 m) |",
+        "|---|---|---|---|---|",
+        *rows,
+        "",
+    ]
+    status["fig14"] = _verdict(held, total, f"{held} of {total} (eps > 0 moved longer, eps = 0 did not)")
+    lines += [f"{PAPER['fig14']}: {status['fig14']}.", ""]
+    return lines, status
+
+
+def _section_fidelity(t: pd.DataFrame) -> tuple[list[str], str]:
+    sub = t[t.sweep == "pini2013_fidelity"]
+    lines = ["## Fidelity check: full 3D against the fast level", ""]
+    if sub.empty:
+        return lines + ["(not run: `swarm-mj sweep runs/pini2013/fidelity_check.toml`)", ""], "not run"
+    lines += [
+        f"`fidelity_check.toml`: {_runs_note(sub)}.",
+        "",
+        "| case | fidelity | delivered, median | times lost, median | runs | wall s per simulated h |",
+        "|---|---|---|---|---|---|",
+    ]
+    med = {}
+    for (case, fid), g in sub.groupby(["case", "fidelity"]):
+        med[(case, fid)] = g.objects_delivered.median()
+        lines.append(
+            f"| {case} | {fid} | {med[(case, fid)]:.0f} | {g.times_lost.median():.0f} | {len(g)} | "
+            f"{(g.wall_seconds / g.duration_h).median():.0f} |"
+        )
+    ratios = [med[(c, "fast")] / med[(c, "full")] for c, f in med if f == "full" and (c, "fast") in med]
+    verdict = "within 15 %" if ratios and all(abs(r - 1) <= 0.15 for r in ratios) else "differ by more than 15 %"
+    detail = ", ".join(f"{r:.2f}" for r in ratios)
+    lines += ["", f"Fast / full medians of delivered objects: {detail} ({verdict}).", ""]
+    return lines, f"{verdict} (fast / full = {detail})"
+
+
+def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
+    """Extract ``outputs`` into ``study``/results, then write ``study``/REPORT.md from the results."""
+    study, figures = Path(study), Path(figures)
+    figures.mkdir(parents=True, exist_ok=True)
+    results = study / "results"
+    extract(study, [Path(o) for o in outputs], results)
+    runs_path = results / "runs.csv.gz"
+    t = pd.read_csv(runs_path) if runs_path.exists() else pd.DataFrame(columns=RUN_COLUMNS)
+    sel_path = results / "selections.csv.gz"
+    s = pd.read_csv(sel_path) if sel_path.exists() else pd.DataFrame(columns=["sweep", "quarter", "L_sel", "count"])
+    basic, st_basic = _section_basic(t, s, figures)
+    env, st_env = _section_environment(t, s, figures)
+    dist, st_dist = _section_distance(t, figures)
+    expl, st_expl = _section_exploration(t, s, figures)
+    fid, st_fid = _section_fidelity(t)
+    status = {**st_basic, **st_env, **st_dist, **st_expl}
+    rows = [
+        ("Fig. 7: best fixed L", "fig7_best_fixed"),
+        ("Fig. 7: never partition", "fig7_never"),
+        ("Fig. 7: cost-based", "fig7_cost"),
+        ("Figs. 8-9: selected L", "fig8_9"),
+        ("Figs. 10-11: environment size", "fig10_11"),
+        ("Fig. 12: D = 6 m", "fig12"),
+        ("Fig. 14: exploration", "fig14"),
+    ]
+    lines = [
+        "# Pini et al. 2013: autonomous task partitioning by cost estimation: reproduction report",
+        "",
+        "Generated by `swarm-mj report runs/pini2013 [--from OUT/...]` from the tables in `runs/pini2013/results/` "
+        "(`runs.csv.gz`: a row per run; `selections.csv.gz`: the partition lengths chosen per quarter of each run). "
+        "Figures go to the `--figures` folder.",
+        "",
+        "## Status",
+        "",
+        "Each row: the paper's finding (Sect. 5's text; its figures give no numbers), ours, and the verdict "
+        "(*reproduced*: every comparison holds; *partly*: some do; *not reproduced*: none). The runs behind each "
+        "row are given in its section. **Our designs are reduced** (fewer seeds, swarm sizes, noise levels and "
+        "simulated hours than the paper's 20 h x 20 seeds; each section says which), so a verdict is as strong as "
+        "those runs.",
+        "",
+        "| figure | paper | ours |",
+        "|---|---|---|",
+    ]
+    for label, key in rows:
+        lines.append(f"| {label} | {PAPER[key]} | {status.get(key, 'not run')} |")
+    lines += [f"| fidelity check | (ours) | {st_fid} |", ""]
+    lines += basic + env + dist + expl + fid
+    lines += [
+        "## Readings where the paper is silent or ambiguous",
+        "",
+        "- **Grip time** (the paper draws it from 80 samples of real foot-bots it does not list): after the "
+        "robot reaches the object it waits a time drawn per grip from a lognormal distribution with median 8 s "
+        "and log-sd 0.5, clipped to [3, 30] s (mean about 9 s). Our choice: a few seconds to align the turret "
+        "and close the gripper, with a long tail for fumbled grips.",
+        "- **Start**: the paper starts the robots inside the nest; its 1.4 x 0.45 m patch holds at most 13 "
+        "foot-bots placed at random, so every N starts in the 2.0 x 0.8 m area in front of it.",
+        "- **Theta_n, Theta_g, Theta_rw** (Eq. 4): per subtask (grip to grip), Theta_rw is the time spent in "
+        "random walk after getting lost, Theta_g the time from seeing an object to gripping it (approach and "
+        "grip time), Theta_n the rest (carrying, dropping, returning, neighbourhood search).",
+        "- **L_np in Eq. 4**: its length is D^ (one subtask covers the task: the ratio is 1).",
+        "- **The index recomputed at the nest**: L_np when the distance travelled exceeds every L_i "
+        "(Delta (N - 1)), else the nearest L_i.",
+        "- **Random initial costs**: uniform in [0, 1) s, far below any measured cost, so that a robot tries "
+        "every new length before it relies on its estimates (the paper does not give the range).",
+        "- **Objects taken by others**: an object mark within 0.22 m of a blue LED ring (a robot approaching or "
+        "carrying) is ignored; an approach that does not end in a grip within 30 s is given up and objects are "
+        "ignored for 10 s.",
+        "- **Odometry drift** as Alg. 1 is printed: only a right speed > 0 and a left speed < 0 are changed; mu "
+        "is redrawn at every grip.",
+        "- **Spare objects**: the source refills from a stock of 40 objects kept off the arena; delivered objects "
+        "return to it.",
+        "",
+    ]
+    out = study / "REPORT.md"
+    out.write_text("\n".join(lines))
+    return out
