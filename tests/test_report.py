@@ -58,3 +58,45 @@ def test_report_rejects_unknown_study_and_unfinished_outputs(tmp_path, capsys):
     assert "no report for study 'nostudy'" in capsys.readouterr().err
     assert cli("report", STUDY, "--from", tmp_path) == 2
     assert "not a finished sweep output" in capsys.readouterr().err
+
+
+PINI = STUDY.parent / "pini2013"
+
+
+def test_pini_report_regenerates_from_the_committed_tables(tmp_path):
+    """runs/pini2013/REPORT.md is what `swarm-mj report runs/pini2013` writes from the tables
+    committed beside it, byte for byte."""
+    study = tmp_path / "pini2013"
+    shutil.copytree(PINI, study)
+    assert (study / "results" / "runs.csv.gz").exists()
+    assert cli("report", study, "--figures", tmp_path / "figures") == 0
+    assert (study / "REPORT.md").read_bytes() == (PINI / "REPORT.md").read_bytes()
+    assert (tmp_path / "figures" / "pini2013_fig7.png").stat().st_size > 1000
+
+
+@pytest.mark.slow
+def test_pini_report_from_small_sweeps(tmp_path):
+    study = tmp_path / "pini2013"
+    shutil.copytree(PINI, study)
+    shutil.rmtree(study / "results", ignore_errors=True)
+    (study / "REPORT.md").unlink(missing_ok=True)
+    outs = []
+    for name, extra in (
+        ("fig10_small", ["--case", "cost-based", "--case", "never partition"]),
+        ("fig13", ["--grid", "scenario.camera_change=[[60.0, 1.2]]", "--grid", "run.duration=[120.0]"]),
+    ):
+        out = tmp_path / "out" / name
+        args = ["--repetitions", "1", "--grid", "swarm.0.count=[4]", "--workers", "1", "--quiet"]
+        if name != "fig13":
+            args += ["--grid", "run.duration=[120.0]"]
+        assert cli("sweep", study / f"{name}.toml", "--out", out, *args, *extra) == 0
+        outs.append(out)
+    figures = tmp_path / "figures"
+    assert cli("report", study, "--from", *outs, "--figures", figures) == 0
+    text = (study / "REPORT.md").read_text()
+    for heading in ("## Status", "## Sect. 5.2", "## Sect. 5.4", "| Fig. 14: exploration |"):
+        assert heading in text
+    runs = __import__("pandas").read_csv(study / "results" / "runs.csv.gz")
+    assert set(runs.sweep) == {"pini2013_fig10_small", "pini2013_fig13"} and len(runs) == 2 + 6
+    assert (figures / "pini2013_fig10.png").stat().st_size > 1000
+    assert (figures / "pini2013_fig13.png").stat().st_size > 1000

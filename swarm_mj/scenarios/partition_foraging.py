@@ -129,12 +129,15 @@ class PartitionForaging(Scenario):
 
     def after_step(self, world: World) -> None:
         chosen = world.reported("selected_L", np.nan)
+        rows = np.flatnonzero(~np.isnan(chosen))
+        if len(rows) == 0:
+            return
         size = world.reported("table_size", np.nan)
-        for r in np.flatnonzero(~np.isnan(chosen)):
+        q = min(int(4 * world.time / self.duration), 3) + 1
+        for r in rows:
             length = float(chosen[r])
             shown = "np" if not np.isfinite(length) else f"{length:.1f}"
             world.log_event(int(r), "partition", f"L={shown} n={int(size[r])}")
-            q = min(int(4 * world.time / self.duration), 3) + 1
             key = (q, selection_key(length))
             self.selections[key] = self.selections.get(key, 0) + 1
 
