@@ -50,6 +50,9 @@ MODE_METHOD, MODE_FIXED, MODE_SINGLE = range(3)
 #: the ``mode`` param's values and their codes in the compiled state machine
 MODE_CODE = {"method": MODE_METHOD, "fixed": MODE_FIXED, "single": MODE_SINGLE}
 MODES = tuple(sorted(MODE_CODE, key=MODE_CODE.get))  # names by code
+#: the ``first_role`` param's values: every robot a storer, every robot a harvester, or half and
+#: half at random
+FIRST_ROLES = ("store", "harvest", "random")
 
 LED_ORDER = ("harvester", "harvester_carrying", "storer", "storer_carrying", "switching")
 LED = {
@@ -119,6 +122,7 @@ class Params(NamedTuple):
     transfer_reach: float
     settle_time: float
     object_reach: float
+    fold_switch_wait: bool
 
 
 class Outputs(NamedTuple):
@@ -174,7 +178,15 @@ class InterfaceDelay(Controller):
         m, k, gamma: the method's shift, steepness and largest per-cycle probability (Eqs. 2-3).
         switch_cost: c_s, seconds a robot waits after switching.
         speed: cruise speed, m/s.
-        n_store: storers at the start (default: all: the robots start in the nest).
+        first_role: every robot's subtask at the start: "store" (all storers, the default: the
+            paper's simulated robots start in the nest, Sect. 5.1, which does not say their role),
+            "harvest" (all harvesters: the real robots, Sect. 6 and Fig. 14a) or "random" (half and
+            half at random; with an odd count the odd robot's role is drawn too).
+        n_store: storers at the start, the rest harvesters (with first_role "store" only; default:
+            all).
+        fold_switch_wait: whether a wait that ends in a switch updates d^ of the subtask left as a
+            completed subtask's wait does (default false: the paper updates d^ "whenever a robot
+            completes a subtask", Sect. 3.2.2, and a switch completes none; see ``_transitions``).
         transfer_reach: centre distance at which a storer takes a harvester's object, m.
         delay_init: (low, high] of the uniform start values of the average delays, s.
         settle_time: s a harvester drives on into the interface before it stops to wait.
@@ -189,7 +201,9 @@ class InterfaceDelay(Controller):
         "gamma": 0.01,
         "switch_cost": 30.0,
         "speed": 0.1,
+        "first_role": "store",
         "n_store": None,
+        "fold_switch_wait": False,
         "transfer_reach": 0.14,
         "delay_init": [0.0, 10.0],
         "settle_time": 1.0,
@@ -206,9 +220,18 @@ class InterfaceDelay(Controller):
         full = super().check_params(params, n)
         if full["mode"] not in MODE_CODE:
             raise ValueError(f"controller param mode = {full['mode']!r}: allowed {', '.join(MODES)}")
+        if full["first_role"] not in FIRST_ROLES:
+            raise ValueError(f"controller param first_role = {full['first_role']!r}: allowed {', '.join(FIRST_ROLES)}")
         n_store = full["n_store"]
         if n_store is not None and not 0 <= int(n_store) <= n:
             raise ValueError(f"controller param n_store = {n_store} must be in [0, {n}]")
+        if n_store is not None and full["first_role"] != "store":
+            raise ValueError(
+                f"controller param n_store = {n_store} with first_role = {full['first_role']!r}: n_store "
+                "(the first n_store robots store, the rest harvest) goes with first_role = 'store' only"
+            )
+        if not isinstance(full["fold_switch_wait"], bool):
+            raise ValueError(f"controller param fold_switch_wait = {full['fold_switch_wait']!r}: allowed true, false")
         return full
 
     def __init__(self, n, robot, params, rng):
@@ -238,17 +261,28 @@ class InterfaceDelay(Controller):
             self.last_floor = self.memory["last_floor"]
             self.last_delay[:] = np.nan
             self.last_floor[:] = FLOOR_UNKNOWN
-        n_store = n if self.params["n_store"] is None else int(self.params["n_store"])
-        roles = np.where(np.arange(n) < n_store, STORE, HARVEST).astype(np.int8)
-        self.role[ids] = roles[ids]
         lo, hi = self.params["delay_init"]
         # U(lo, hi]: 1 - U[0, 1) lies in (0, 1]
         self.d_hat[ids] = lo + (hi - lo) * (1.0 - self.rng.random((len(ids), 2)))
+        self.role[ids] = self._first_roles()[ids]
         self.state[ids] = np.where(self.role[ids] == STORE, TO_INTERFACE_S, TO_SOURCE)
         self.wait[ids] = 0.0
         self.last_delay[ids] = np.nan
         self.light_memory[ids] = 0.0
         self.last_floor[ids] = FLOOR_UNKNOWN
+
+    def _first_roles(self) -> np.ndarray:
+        """(n,) each robot's first subtask (``first_role``, ``n_store``); "random" draws from the
+        controller's generator (after the start delays, which so stay the same for every
+        first_role)."""
+        n, first = self.n, self.params["first_role"]
+        if first == "random":
+            n_store = n // 2 + int(n % 2 == 1 and self.rng.random() < 0.5)
+            roles = np.full(n, HARVEST, dtype=np.int8)
+            roles[self.rng.permutation(n)[:n_store]] = STORE
+            return roles
+        n_store = 0 if first == "harvest" else n if self.params["n_store"] is None else int(self.params["n_store"])
+        return np.where(np.arange(n) < n_store, STORE, HARVEST).astype(np.int8)
 
     # --- the state machine ------------------------------------------------------------------
 
@@ -285,6 +319,7 @@ class InterfaceDelay(Controller):
             float(p["transfer_reach"]),
             float(p["settle_time"]),
             float(p["object_reach"]),
+            bool(p["fold_switch_wait"]),
         )
         _step(sense, self.memory, params, out)
         left, right, grip, release = out
@@ -407,6 +442,11 @@ def _transitions(r, all_black, source, nest, held, u, params):
         t = r.role
         switch = u < _switch_probability(r.wait, r.d_hat[t], r.d_hat[1 - t], params.m, params.k, params.gamma)
     if switch:
+        # The paper updates d^ "whenever a robot completes a subtask" (Sect. 3.2.2); a wait that
+        # ends in a switch completes none (the harvester keeps its object, the storer got none)
+        # and is a lower bound of the delay, not a delay: by default it is not folded in.
+        if params.fold_switch_wait:
+            _fold(r, r.role)
         r.role = 1 - r.role
         s = SWITCHING
         r.wait = 0.0
@@ -423,9 +463,15 @@ def _transitions(r, all_black, source, nest, held, u, params):
 
 @numba.njit(cache=True, nogil=True)
 def _complete(r, task):
-    """Brutschy 2012, Sect. 3.2.2: d^ <- 0.2 d^ + 0.8 d when a subtask completes."""
-    r.d_hat[task] = 0.2 * r.d_hat[task] + 0.8 * r.wait
+    """A subtask completed at the interface: fold its delay into d^ (``_fold``) and report it."""
+    _fold(r, task)
     r.last_delay = r.wait
+
+
+@numba.njit(cache=True, nogil=True)
+def _fold(r, task):
+    """Brutschy 2012, Sect. 3.2.2: d^_task <- 0.2 d^_task + 0.8 d, d the wait so far (``r.wait``)."""
+    r.d_hat[task] = 0.2 * r.d_hat[task] + 0.8 * r.wait
 
 
 @numba.njit(cache=True, nogil=True)

@@ -7,14 +7,21 @@ import pandas as pd
 import pytest
 from swarm_mj.controllers.interface_delay import (
     BLACK_BELOW,
+    HARVEST,
     STATES,
+    STORE,
+    SWITCHING,
+    TO_INTERFACE_S,
+    TO_NEST,
+    TO_SOURCE,
+    WAIT_H,
     WAIT_S,
     InterfaceDelay,
     cumulative_switch_probability,
     switch_probability,
 )
 
-from swarm_mj.config import load_config
+from swarm_mj.config import ConfigError, load_config
 from swarm_mj.control import GRIP_NONE, Observation
 from swarm_mj.robots import robot_type
 from swarm_mj.runner import Sampler, simulate
@@ -69,6 +76,163 @@ def test_controller_switching_follows_eq_1():
         sd = np.sqrt(expected * (1 - expected) / n)
         assert abs(measured - expected) < 4 * sd + 1e-3, (cycles, measured, expected)
     assert 0.2 < np.mean(switched_at > 0) < 0.95  # the test exercises the S-curve
+
+
+class Draws:
+    """A stand-in for the controller's generator: ``random(n)`` returns the next row given."""
+
+    def __init__(self, rows):
+        self.rows = iter(rows)
+
+    def random(self, size):
+        return np.broadcast_to(np.asarray(next(self.rows), float), size).copy()
+
+
+def _controller(n: int = 1, **params) -> InterfaceDelay:
+    """A method controller, both start delays 5 s."""
+    return InterfaceDelay(n, robot_type("sbot"), {"delay_init": [5.0, 5.0], **params}, np.random.default_rng(3))
+
+
+def test_d_hat_is_updated_at_each_completed_subtask_by_hand():
+    """Brutschy 2012, Sect. 3.2.2: d^ <- 0.2 d^ + 0.8 d when a subtask completes, d the interface
+    delay just ended (control cycles x 0.2 s); the other subtask's d^ is left alone."""
+    dt = 0.2
+    ctrl = _controller(gamma=0.0)  # never switches
+    ctrl.state[:] = WAIT_S
+    for q in range(50):  # a storer waits 50 cycles (10 s) ...
+        ctrl.step(_waiting_obs(1, q * dt, dt))
+    assert ctrl.state[0] == WAIT_S and ctrl.wait[0] == pytest.approx(10.0)
+    obs = _waiting_obs(1, 50 * dt, dt)
+    obs.holding[:] = True  # ... then holds an object: the store subtask's delay is 10 s
+    ctrl.step(obs)
+    assert ctrl.state[0] == TO_NEST and ctrl.last_delay[0] == pytest.approx(10.0)
+    np.testing.assert_allclose(ctrl.d_hat[0], [5.0, 0.2 * 5.0 + 0.8 * 10.0])  # (harvest, store)
+    ctrl.step(obs)
+    assert np.isnan(ctrl.last_delay[0])  # reported at the cycle of completion only
+    # a harvester holding an object in the interface waits 25 cycles (5 s), then is relieved of it
+    ctrl.role[:], ctrl.state[:], ctrl.wait[:] = HARVEST, WAIT_H, 0.0
+    for _ in range(25):
+        ctrl.step(obs)
+    ctrl.step(_waiting_obs(1, 0.0, dt))
+    assert ctrl.state[0] == TO_SOURCE and ctrl.last_delay[0] == pytest.approx(5.0)
+    np.testing.assert_allclose(ctrl.d_hat[0], [0.2 * 5.0 + 0.8 * 5.0, 9.0])
+    # a second store delay of 2 s: 0.2 * 9 + 0.8 * 2
+    ctrl.role[:], ctrl.state[:], ctrl.wait[:] = STORE, WAIT_S, 0.0
+    for _ in range(10):
+        ctrl.step(_waiting_obs(1, 0.0, dt))
+    ctrl.step(obs)
+    np.testing.assert_allclose(ctrl.d_hat[0], [5.0, 0.2 * 9.0 + 0.8 * 2.0])
+
+
+def _switch_after(cycles: int, role: int, **params) -> InterfaceDelay:
+    """A robot of ``role`` waiting in the interface whose draw lets it switch at cycle ``cycles``
+    (u = 1 never switches, u = 0 always does)."""
+    dt = 0.2
+    ctrl = _controller(**params)
+    ctrl.rng = Draws([1.0] * (cycles - 1) + [0.0])
+    ctrl.role[:], ctrl.state[:] = role, (WAIT_H if role == HARVEST else WAIT_S)
+    for q in range(cycles):
+        obs = _waiting_obs(1, q * dt, dt)
+        obs.holding[:] = role == HARVEST  # a waiting harvester holds its object, a storer none
+        ctrl.step(obs)
+    assert ctrl.state[0] == SWITCHING and ctrl.role[0] == 1 - role
+    assert np.isnan(ctrl.last_delay[0])  # a switch completes no subtask
+    return ctrl
+
+
+@pytest.mark.parametrize("role", [HARVEST, STORE])
+def test_a_wait_that_ends_in_a_switch_is_not_folded_into_d_hat_by_default(role):
+    assert InterfaceDelay.PARAMS["fold_switch_wait"] is False
+    ctrl = _switch_after(40, role)  # 40 cycles, 8 s
+    np.testing.assert_allclose(ctrl.d_hat[0], [5.0, 5.0])
+
+
+@pytest.mark.parametrize("role", [HARVEST, STORE])
+def test_fold_switch_wait_folds_the_wait_into_the_subtask_left(role):
+    ctrl = _switch_after(40, role, fold_switch_wait=True)  # 8 s, into d^ of the subtask left
+    expected = np.array([5.0, 5.0])
+    expected[role] = 0.2 * 5.0 + 0.8 * 8.0
+    np.testing.assert_allclose(ctrl.d_hat[0], expected)
+
+
+def test_first_role():
+    rt, rng = robot_type("sbot"), np.random.default_rng
+    assert InterfaceDelay.PARAMS["first_role"] == "store"
+    store = InterfaceDelay(6, rt, {}, rng(1))
+    assert (store.role == STORE).all() and (store.state == TO_INTERFACE_S).all()
+    harvest = InterfaceDelay(6, rt, {"first_role": "harvest"}, rng(1))
+    assert (harvest.role == HARVEST).all() and (harvest.state == TO_SOURCE).all()
+    np.testing.assert_array_equal(harvest.d_hat, store.d_hat)  # the same start delays
+    some = InterfaceDelay(6, rt, {"n_store": 2}, rng(1))
+    np.testing.assert_array_equal(some.role, [STORE, STORE, HARVEST, HARVEST, HARVEST, HARVEST])
+    # random: half and half, which robots drawn from the seed; an odd robot either way
+    draws = [InterfaceDelay(18, rt, {"first_role": "random"}, rng(s)).role.copy() for s in range(20)]
+    assert all((d == STORE).sum() == 9 for d in draws)
+    assert len({d.tobytes() for d in draws}) == 20
+    np.testing.assert_array_equal(InterfaceDelay(18, rt, {"first_role": "random"}, rng(0)).role, draws[0])
+    odd = {int((InterfaceDelay(7, rt, {"first_role": "random"}, rng(s)).role == STORE).sum()) for s in range(40)}
+    assert odd == {3, 4}
+    ctrl = InterfaceDelay(18, rt, {"first_role": "random"}, rng(5))
+    ctrl.reset(None)  # a new episode draws anew, still half and half
+    assert (ctrl.role == STORE).sum() == 9
+
+
+@pytest.mark.parametrize(
+    ("params", "message"),
+    [
+        ({"first_role": "nest"}, "first_role = 'nest': allowed store, harvest, random"),
+        ({"first_role": "harvest", "n_store": 2}, "n_store = 2 with first_role = 'harvest'"),
+        ({"first_role": "random", "n_store": 0}, "n_store = 0 with first_role = 'random'"),
+        ({"fold_switch_wait": "yes"}, "fold_switch_wait = 'yes': allowed true, false"),
+    ],
+)
+def test_bad_first_role_and_fold_params_fail_naming_the_key(params, message):
+    with pytest.raises(ValueError, match=message):
+        InterfaceDelay.check_params(params, 6)
+
+
+def test_bad_first_role_fails_when_the_scenario_is_read():
+    with pytest.raises(ConfigError, match=r"swarm\.0\.params.*n_store = 3 with first_role = 'harvest'"):
+        load_config(ASYM, ["swarm.0.params.first_role=harvest", "swarm.0.params.n_store=3"])
+
+
+def test_real_robot_preset_arena_start_and_objects():
+    """Sect. 6: a 2.95 x 1.25 m arena, source, nest and interface 0.4 m wide; 4 s-bots placed at
+    random in the harvest area as harvesters; four physical objects in the source by the wall."""
+    config = load_config("runs/brutschy2012/real_robots.toml")
+    world = World(config)
+    layout = world.layout
+    assert layout.size == pytest.approx((2.95, 1.25))
+    widths = {z.name: z.rect[2] - z.rect[0] for z in layout.zones}
+    assert widths["source"] == pytest.approx(0.4) and widths["nest"] == pytest.approx(0.4)
+    assert widths["interface"] == pytest.approx(0.4)
+    g = world.groups[0]
+    assert g.n == 4 and (g.controller.role == HARVEST).all() and (g.controller.state == TO_SOURCE).all()
+    assert layout.zone("harvest").contains(world.group_poses(g)[:, :2]).all()
+    assert g.controller.params["gamma"] == 0.013 and world.control_period == pytest.approx(0.15)
+    assert world.scenario.params["objects"] == "physical" and world.objects.n == 4
+    home = world.objects.home
+    assert layout.zone("source").contains(home).all()
+    assert (home[:, 0] < 0.2).all()  # near the west wall
+    assert config.run.duration == 5400.0
+    world.run(3.0)  # it runs: the harvesters head for the source
+    assert world.scenario.metrics(world)["n_harvest"] == 4
+
+
+def test_report_mae_of_a_hand_made_series(tmp_path):
+    """The report's Fig. 11 MAE column (Eq. 6 over each run's R series, against R_opt) on a
+    hand-made run: R = 0.5, 0.75, 1, 0.75 against R_opt = 0.5 gives (0 + 0.25 + 0.5 + 0.25) / 4."""
+    from swarm_mj.reports.brutschy2012 import _section_fig11
+
+    series = {"r1": pd.DataFrame({"t": [0.0, 5.0, 10.0, 15.0], "allocation_ratio": [0.5, 0.75, 1.0, 0.75],
+                                  "objects_collected": [0.0, 1.0, 2.0, 3.0]})}  # fmt: skip
+    table = pd.DataFrame({"run_id": ["r1"], "swarm.0.params.m": [8.0], "objects_collected": [3.0],
+                          "mae": [0.123], "switches_total": [4.0]})  # fmt: skip
+    lines = _section_fig11(table, series, tmp_path, r_opt=0.5, p_max=3.0)
+    row = next(line for line in lines if line.startswith("| 8 |")).split("|")
+    assert row[4].strip() == "0.250/0.250/0.250"  # MAE ours (our R_opt), from the series
+    assert row[5].strip() == "0.123/0.123/0.123"  # the run's own mae (summary.json)
+    assert row[2].strip() == "1.00/1.00/1.00"  # P / P_max18
 
 
 def _run(overrides: list[str]) -> tuple[World, pd.DataFrame]:

@@ -84,18 +84,93 @@ def test_no_transfer_from_a_moving_robot_or_outside_the_interface():
     assert grip(far, [1])[1] == GRIP_NOTHING_IN_REACH
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 12: a storer that stops asking (e.g. it switched) keeps its pending transfer, "
-    "so the harvester stays reserved for it and no other storer can take its object",
-)
 def test_a_storer_that_stops_mid_transfer_frees_the_harvester():
+    """Issue 12: a storer that switches to harvesting while its transfer is pending (and so
+    stops gripping) no longer keeps the harvester reserved: another storer takes the object."""
     world = harvest_world([[1.5, 1.0, 0.0], [1.5, 0.88, 1.57], [1.5, 1.12, -1.57]], tasks=[0, 1, 1])
     world.scenario.abstract_holding[0] = True
     assert grip(world, [1])[1] == GRIP_NONE  # storer 1 starts a transfer ...
     world.groups[0].controller.task[1] = 0  # ... switches to harvesting and stops asking
-    result = grip(world, [2], seconds=2.4)  # storer 2 asks for the same object
-    assert result[2] == GRIP_OK and world.scenario.abstract_holding[2]
+    assert grip(world, [2])[2] == GRIP_NONE and world.scenario.pending == {2: (0, pytest.approx(2.2))}
+    result = grip(world, [2], seconds=2.0)  # storer 2 asks for the same object: 2 s later it has it
+    assert result[2] == GRIP_OK and world.scenario.abstract_holding[2] and not world.scenario.abstract_holding[1]
+    kinds = [(e["robot"], e["kind"], e["detail"]) for e in world.events]
+    assert kinds == [
+        ("sbot_001", "transfer cancelled", "from sbot_000: the taker switched to harvest"),
+        ("sbot_002", "transfer", "from sbot_000"),
+    ]
+
+
+def test_a_storer_that_stops_gripping_frees_the_harvester():
+    """A storer that still reports storing but stops gripping for longer than transfer_grace
+    (1 s) leaves its transfer: another storer can then start one; the first, asking again, does
+    not get the object."""
+    world = harvest_world([[1.5, 1.0, 0.0], [1.5, 0.88, 1.57], [1.5, 1.12, -1.57]], tasks=[0, 1, 1])
+    scen = world.scenario
+    assert scen.params["transfer_grace"] == 1.0
+    assert grip(world, [1])[1] == GRIP_NOTHING_IN_REACH  # t = 0: nobody holds anything yet
+    scen.abstract_holding[0] = True
+    assert grip(world, [1], seconds=1.0)[1] == GRIP_NONE and 1 in scen.pending  # t = 0.2 .. 1.0 s
+    # storer 1 stops gripping; storer 2 asks: the harvester stays reserved for 1 s more ...
+    assert grip(world, [2], seconds=1.2)[2] == GRIP_NOTHING_IN_REACH  # t = 1.2 .. 2.2 s
+    assert grip(world, [2])[2] == GRIP_NONE  # ... at t = 2.4 s storer 1's transfer is cancelled
+    assert set(scen.pending) == {2}
+    assert grip(world, [1, 2], seconds=1.8)[2] == GRIP_NONE  # t = 4.2 s < 2.4 + 2
+    result = grip(world, [1, 2])  # t = 4.4 s: storer 2's transfer completes
+    assert result[2] == GRIP_OK and result[1] == GRIP_NOTHING_IN_REACH and scen.abstract_holding[2]
+    assert [e["detail"] for e in world.events if e["kind"] == "transfer cancelled"] == [
+        "from sbot_000: the taker stopped gripping"
+    ]
+
+
+def test_a_gap_in_gripping_within_the_grace_keeps_the_transfer():
+    world = harvest_world([[1.5, 1.0, 0.0], [1.5, 0.88, 1.57]], tasks=[0, 1])
+    scen = world.scenario
+    scen.abstract_holding[0] = True
+    assert grip(world, [1])[1] == GRIP_NONE  # t = 0: started, done at 2 s
+    grip(world, [], seconds=1.0)  # t = 0.2 .. 1.0 s: it does not grip
+    assert grip(world, [1], seconds=0.8)[1] == GRIP_NONE and 1 in scen.pending  # t = 1.2 .. 1.8 s
+    assert grip(world, [1])[1] == GRIP_OK  # t = 2 s, as if it had gripped throughout
+    assert not any(e["kind"] == "transfer cancelled" for e in world.events)
+
+
+def test_a_pending_transfer_is_cancelled_between_ticks():
+    """The scenario also drops a transfer its taker left when nobody else asks (before_step):
+    a taker that stopped gripping for longer than transfer_grace, and one out of reach."""
+    world = harvest_world([[1.5, 1.0, 0.0], [1.5, 0.88, 1.57]], tasks=[0, 1])
+    scen = world.scenario
+    scen.abstract_holding[0] = True
+    assert grip(world, [1])[1] == GRIP_NONE and 1 in scen.pending  # at tick 0
+    for _ in range(6):  # ticks 1 .. 6: the scripted controller stands still and does not grip
+        world.tick()
+    assert 1 in scen.pending  # no grip for the last tick and 1 s
+    world.tick()
+    assert 1 not in scen.pending  # cancelled at tick 7's start, nobody else asking
+    assert grip(world, [1])[1] == GRIP_NONE and 1 in scen.pending  # it starts over
+    g = world.groups[0]
+    world.set_poses(g, np.array([[1.5, 0.6, 1.57]]), rows=[1])  # 0.4 m away
+    world.shapes_changed()
+    scen.before_step(world)
+    assert scen.pending == {} and scen.abstract_holding[0]
+    assert [e["detail"] for e in world.events if e["kind"] == "transfer cancelled"] == [
+        "from sbot_000: the taker stopped gripping",
+        "from sbot_000: out of reach",
+    ]
+
+
+def test_no_transfer_from_a_robot_that_reports_storing():
+    """A harvester that switched to storing while it holds its object gives it to nobody: a
+    pending transfer from it is cancelled and no new one starts."""
+    world = harvest_world([[1.5, 1.0, 0.0], [1.5, 0.88, 1.57]], tasks=[0, 1])
+    scen = world.scenario
+    scen.abstract_holding[0] = True
+    assert grip(world, [1])[1] == GRIP_NONE
+    world.groups[0].controller.task[0] = 1  # the giver switches to storing
+    assert grip(world, [1], seconds=2.4)[1] == GRIP_NOTHING_IN_REACH
+    assert scen.pending == {} and scen.abstract_holding[0] and not scen.abstract_holding[1]
+    assert [e["detail"] for e in world.events if e["kind"] == "transfer cancelled"] == [
+        "from sbot_000: the giver switched to store"
+    ]
 
 
 def test_stored_physical_objects_return_to_the_source_when_there_is_room():
@@ -166,11 +241,36 @@ def test_mae_and_switch_windows_from_the_reported_tasks():
 
 
 def test_mean_absolute_error_by_hand():
+    """Brutschy 2012, Eq. 6 on hand-made series."""
     assert mean_absolute_error(np.array([0.5, 0.7, 0.6]), 0.6) == pytest.approx((0.1 + 0.1 + 0.0) / 3)
+    # N = 18: R_t = 12/18, 18/18, 9/18, 12/18 against R_opt = 0.67
+    ratios = np.array([12, 18, 9, 12]) / 18
+    assert mean_absolute_error(ratios, 0.67) == pytest.approx((0.00333333 + 0.33 + 0.17 + 0.00333333) / 4)
+    # one R_opt per sample (the interface moves between the second and the third sample)
+    assert mean_absolute_error(np.array([0.5, 0.6, 0.6, 0.7]), np.array([0.5, 0.5, 0.7, 0.7])) == pytest.approx(0.2 / 4)
     assert np.isnan(mean_absolute_error(np.array([]), 0.6))
+
+
+def test_mae_before_and_after_the_interface_moves_by_hand():
+    """Fig. 13's MAE: R sampled every second, R_opt 0.5 before the move at 2.5 s, 1.0 after it."""
+    world = harvest_world([[4.3, 0.3, 0.0], [4.3, 1.0, 0.0], [4.3, 1.7, 0.0]], tasks=[1, 1, 0],
+                          arena={"preset": "brutschy2012-symmetric"}, ratio_period=1.0, r_opt=0.5,
+                          interface_move_time=2.5, interface_move_to=1.5, r_opt_after=1.0)  # fmt: skip
+    world.run(3.6)
+    world.groups[0].controller.task[2] = 1  # R: 2/3 -> 1 at t = 3.6 s
+    world.run(1.6)
+    final = world.scenario.final_metrics(world)
+    t, ratios = np.array(world.scenario.ratios).T
+    np.testing.assert_allclose(t, [0.2, 1.0, 2.0, 3.0, 4.0, 5.0], atol=1e-6)
+    np.testing.assert_allclose(ratios, [2 / 3, 2 / 3, 2 / 3, 2 / 3, 1.0, 1.0])
+    assert final["mae_before"] == pytest.approx(1 / 6)  # |2/3 - 1/2| at 0.2, 1 and 2 s
+    assert final["mae_after"] == pytest.approx((1 / 3 + 0 + 0) / 3)  # |2/3 - 1| at 3 s, then 0
+    assert final["mae"] == pytest.approx((3 / 6 + 1 / 3) / 6)
+    assert final["allocation_ratio_before_move"] == pytest.approx(2 / 3)
 
 
 def test_unknown_objects_mode_fails_when_read():
     with pytest.raises(ValueError, match="objects = 'virtual': allowed abstract, physical"):
         harvest_world([[4.3, 1.0, 0.0]], objects="virtual")
-
+    with pytest.raises(ValueError, match="transfer_grace = -1.0: must be >= 0 s"):
+        harvest_world([[4.3, 1.0, 0.0]], transfer_grace=-1.0)

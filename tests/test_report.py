@@ -11,7 +11,6 @@ from conftest import cli
 STUDY = Path(__file__).resolve().parent.parent / "runs" / "brutschy2012"
 
 
-
 @pytest.mark.slow
 def test_report_from_small_sweeps(tmp_path):
     study = tmp_path / "brutschy2012"

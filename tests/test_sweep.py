@@ -19,7 +19,6 @@ DATA = Path(__file__).resolve().parent / "data"
 SWEEP = DATA / "tiny_sweep.toml"
 
 
-
 def _comparable(table: pd.DataFrame) -> pd.DataFrame:
     return table.drop(columns=["wall_seconds"]).sort_values("run_id").reset_index(drop=True)
 
@@ -160,7 +159,7 @@ def test_bad_sweep_files_exit_2(tmp_path, capsys, text, message):
 @pytest.mark.parametrize(
     "change,message",
     [
-        (('params = { left = 0.1, right = 0.12 }', 'controller = "nope"'), "swarm.0.controller: controller = 'nope'"),
+        (("params = { left = 0.1, right = 0.12 }", 'controller = "nope"'), "swarm.0.controller: controller = 'nope'"),
         (("right = 0.12", "rihgt = 0.12"), "swarm.0.params: controller Constant: unknown params ['rihgt']"),
         (
             ("right = 0.12 }", 'right = 0.12 }\n[scenario]\nkind = "free"\nr_opt = 1'),

@@ -257,7 +257,9 @@ def test_odometry_estimate_of_the_pick_up_point_diverges_as_algorithm_1_predicts
 
 def _pini_world(**over) -> World:
     sets = [f"{k}={v}" for k, v in over.items()]
-    return World(load_config(BASE, ["swarm.0.count=1", "swarm.0.controller=constant", "swarm.0.params={}", *sets]), seed=1)
+    return World(
+        load_config(BASE, ["swarm.0.count=1", "swarm.0.controller=constant", "swarm.0.params={}", *sets]), seed=1
+    )
 
 
 def _grip_object(world: World, obj: int, at) -> None:

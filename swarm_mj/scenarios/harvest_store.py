@@ -4,9 +4,13 @@ Objects are abstract by default, as in the paper's simulation: a robot carries o
 flag that reaches its controller as the gripper's reading. A harvester that grips in the source
 gets an object (the source never empties); a robot that releases an object in the nest stores
 it (P += 1); a storer that grips in the interface next to a stationary robot carrying an object
-takes it after ``transfer_time`` seconds (a transfer). With ``objects = "physical"`` real
-object bodies are gripped, handed over and dropped through the gripper; dropped in the nest,
-an object is counted and goes back to the source.
+takes it after ``transfer_time`` seconds (a transfer). The transfer goes on only while the
+taker keeps gripping (gaps of at most ``transfer_grace``), reports the store subtask and stays
+within reach of a giver that stands still, holds the object and does not report the store
+subtask; else it is cancelled (event "transfer cancelled") and the giver is free for another
+storer. With
+``objects = "physical"`` real object bodies are gripped, handed over and dropped through the
+gripper; dropped in the nest, an object is counted and goes back to the source.
 
 Metrics every sample (metrics.csv): objects_collected (P), n_harvest, n_store,
 allocation_ratio (R = N_s / N), switches (cumulative). Final metrics (summary.json):
@@ -29,8 +33,11 @@ if TYPE_CHECKING:
     from swarm_mj.world import World
 
 
-def mean_absolute_error(ratios: np.ndarray, r_opt: float) -> float:
-    """Brutschy 2012, Eq. 6: MAE = (1/M) sum_t |R_t - R_opt| over the M samples."""
+def mean_absolute_error(ratios: np.ndarray, r_opt: float | np.ndarray) -> float:
+    """Brutschy 2012, Eq. 6: MAE = (1/M) sum_t |R_t - R_opt| over the M samples R_t (nan for none).
+
+    ``r_opt`` may be one value per sample (R_opt changes when the interface moves, Fig. 13). The
+    paper's sum runs over i = 0..M with 1/M; we take the mean of the M samples."""
     ratios = np.asarray(ratios, float)
     return float(np.mean(np.abs(ratios - r_opt))) if len(ratios) else float("nan")
 
@@ -43,6 +50,9 @@ class HarvestStore(Scenario):
         r_opt: the optimal allocation ratio R_opt for the MAE (Eq. 6).
         transfer_time: s a transfer takes.
         transfer_reach: m, centre distance of giver and taker.
+        transfer_grace: s a taker may go without gripping and keep its pending transfer (its
+            controller's grip flickers with the camera's noise near the reach; assumed: the paper
+            does not model this); longer, the transfer is cancelled.
         interface_margin: m, transfers happen in the interface grown by this much.
         interface_move_time: s, when the interface moves (Fig. 13); none: never.
         interface_move_to: m, the harvest length after the move.
@@ -56,6 +66,7 @@ class HarvestStore(Scenario):
         "r_opt": 0.67,
         "transfer_time": 2.0,
         "transfer_reach": 0.2,
+        "transfer_grace": 1.0,
         "interface_margin": 0.15,
         "interface_move_time": None,
         "interface_move_to": 1.5,
@@ -69,6 +80,8 @@ class HarvestStore(Scenario):
         full = super().check_params(params)
         if full["objects"] not in ("abstract", "physical"):
             raise ValueError(f"scenario objects = {full['objects']!r}: allowed abstract, physical")
+        if not float(full["transfer_grace"]) >= 0.0:
+            raise ValueError(f"scenario transfer_grace = {full['transfer_grace']!r}: must be >= 0 s")
         return full
 
     # --- lifecycle ----------------------------------------------------------------------------
@@ -79,6 +92,7 @@ class HarvestStore(Scenario):
         self.switch_times: list[float] = []
         self.ratios: list[tuple[float, float]] = []
         self.pending: dict[int, tuple[int, float]] = {}  # taker -> (giver, time the transfer completes)
+        self.last_ask = np.full(n, -2, dtype=np.int64)  # world.ticks of each robot's last grip in the interface
         self.moved = False
         self.prev_task = self._tasks(world)
         self.next_ratio = 0.0
@@ -91,6 +105,8 @@ class HarvestStore(Scenario):
         return world.reported("task", -1)
 
     def before_step(self, world: World) -> None:
+        if self.pending:
+            self._cancel_stale(world)
         if self.returning:
             self._replenish(world)
         t = self.params["interface_move_time"]
@@ -144,6 +160,9 @@ class HarvestStore(Scenario):
         for r in robots[in_source]:
             world.log_event(int(r), "harvest")
         in_iface = np.flatnonzero(self._in_zone(world, robots, "interface", self.params["interface_margin"]) & free)
+        if self.pending:  # judged on the grips before this one
+            self._cancel_stale(world)
+        self.last_ask[robots[in_iface]] = world.ticks
         if len(in_iface):
             poses, _ = world.shapes()
             moving = self._moving(world)
@@ -168,14 +187,55 @@ class HarvestStore(Scenario):
         """(N,) whether each robot's tracks were commanded to move at the last tick."""
         return np.concatenate([g.actuators.moving for g in world.groups])
 
+    def _cancel_stale(self, world: World) -> None:
+        """Cancel every pending transfer that one side has left (``_left_by``); its giver is then
+        free for another storer."""
+        poses, _ = world.shapes()
+        task, moving = self._tasks(world), self._moving(world)
+        for taker, (giver, _) in list(self.pending.items()):
+            why = self._left_by(world, taker, giver, poses, task, moving)
+            if why:
+                self._cancel(world, taker, why)
+
+    def _left_by(
+        self, world: World, taker: int, giver: int, poses: np.ndarray, task: np.ndarray, moving: np.ndarray
+    ) -> str:
+        """Why the transfer from ``giver`` to ``taker`` cannot go on ("" if it can): the taker has not
+        gripped in the interface for more than ``transfer_grace`` (beyond the last control tick and
+        this one), or reports a subtask other than store (it switched), or is out of reach; the
+        giver moved, holds nothing or reports the store subtask. A robot whose controller reports
+        no subtask (-1) is judged by its grip, place and motion alone."""
+        grace = round(self.params["transfer_grace"] / world.control_period)
+        if self.last_ask[taker] < world.ticks - 1 - grace:
+            return "the taker stopped gripping"
+        if task[taker] == 0:
+            return "the taker switched to harvest"
+        if np.linalg.norm(poses[giver, :2] - poses[taker, :2]) > self.params["transfer_reach"]:
+            return "out of reach"
+        if not self.abstract_holding[giver]:
+            return "the giver holds nothing"
+        if moving[giver]:
+            return "the giver moved"
+        if task[giver] == 1:
+            return "the giver switched to store"
+        return ""
+
+    def _cancel(self, world: World, taker: int, why: str) -> None:
+        giver, _ = self.pending.pop(taker)
+        world.log_event(taker, "transfer cancelled", f"from {world.robot_name(giver)}: {why}")
+
     def _transfer(self, world: World, taker: int, poses: np.ndarray, moving: np.ndarray) -> int:
+        """Taker's grip in the interface (abstract objects): go on with its pending transfer, or
+        start one from the nearest stationary robot in reach that holds an object, reports no
+        store subtask and gives to nobody else; the grip result."""
         holding = self.abstract_holding
         reach = self.params["transfer_reach"]
+        task = self._tasks(world)
         if taker in self.pending:
             giver, done_at = self.pending[taker]
-            close = np.linalg.norm(poses[giver, :2] - poses[taker, :2]) <= reach
-            if not (holding[giver] and close and not moving[giver]):
-                del self.pending[taker]
+            why = self._left_by(world, taker, giver, poses, task, moving)
+            if why:
+                self._cancel(world, taker, why)
                 return GRIP_NOTHING_IN_REACH
             if world.time + 1e-9 >= done_at:
                 del self.pending[taker]
@@ -185,7 +245,7 @@ class HarvestStore(Scenario):
             return GRIP_NONE
         dist = np.linalg.norm(poses[:, :2] - poses[taker, :2], axis=1)
         busy = {g for g, _ in self.pending.values()}
-        ok = holding & ~moving & (dist <= reach) & (np.arange(len(dist)) != taker)
+        ok = holding & ~moving & (dist <= reach) & (np.arange(len(dist)) != taker) & (task != 1)
         ok &= self._in_zone(world, np.arange(len(dist)), "interface", self.params["interface_margin"])
         ok[list(busy)] = False
         if not np.any(ok):
@@ -242,11 +302,7 @@ class HarvestStore(Scenario):
             before = t < move
             out["mae_before"] = mean_absolute_error(ratio[before], self.params["r_opt"])
             out["mae_after"] = mean_absolute_error(ratio[~before], self.params["r_opt_after"])
-            out["mae"] = (
-                float(np.mean(np.abs(ratio - np.where(before, self.params["r_opt"], self.params["r_opt_after"]))))
-                if len(ratio)
-                else np.nan
-            )
+            out["mae"] = mean_absolute_error(ratio, np.where(before, self.params["r_opt"], self.params["r_opt_after"]))
             out["allocation_ratio_before_move"] = float(ratio[before][-1]) if np.any(before) else np.nan
         out["switches_total"] = float(len(self.switch_times))
         window = self.params["switch_window"]
