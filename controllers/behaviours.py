@@ -39,6 +39,52 @@ def is_object_mark(colour: np.ndarray) -> bool:
     return False
 
 
+#: Pure LED colours other robots' cameras tell apart (Brutschy: a carrying harvester; Pini: busy).
+YELLOW = np.array([1.0, 1.0, 0.0])
+BLUE = np.array([0.0, 0.0, 1.0])
+
+
+@_jit
+def is_ring(colour: np.ndarray, ring: np.ndarray) -> bool:
+    """Whether a camera blob is a lit LED ring of colour ``ring`` (LED colours are pure)."""
+    for c in range(3):
+        if abs(colour[c] - ring[c]) > 0.1:
+            return False
+    return True
+
+
+@_jit
+def nearest_mark(
+    distance: np.ndarray,
+    bearing: np.ndarray,
+    colour: np.ndarray,
+    valid: np.ndarray,
+    ring: np.ndarray,
+    within: float,
+    near: bool,
+) -> int:
+    """One robot's nearest object mark among its blobs ((k,) distance, bearing; (k, 3) colour;
+    (k,) valid) that lies within ``within`` m of a ring of colour ``ring`` (``near``) or of none
+    (not ``near``); its blob index, -1 if there is none."""
+    best = -1
+    for j in range(len(distance)):
+        if not (valid[j] and is_object_mark(colour[j])):
+            continue
+        if best >= 0 and distance[j] >= distance[best]:
+            continue
+        xj, yj = distance[j] * math.cos(bearing[j]), distance[j] * math.sin(bearing[j])
+        found = False
+        for q in range(len(distance)):
+            if valid[q] and is_ring(colour[q], ring):
+                xq, yq = distance[q] * math.cos(bearing[q]), distance[q] * math.sin(bearing[q])
+                if (xj - xq) ** 2 + (yj - yq) ** 2 < within**2:
+                    found = True
+                    break
+        if found == near:
+            best = j
+    return best
+
+
 @_jit
 def light_one(light: np.ndarray, sensor_dir: np.ndarray) -> tuple[float, float]:
     """Bearing of the light (rad, robot frame) and the strength of the light vector: the vector

@@ -27,7 +27,16 @@ from typing import NamedTuple
 
 import numba
 import numpy as np
-from swarm_mj.controllers.behaviours import goal_with_avoidance_one, light_one, steer_one, wrap_one
+from swarm_mj.controllers.behaviours import (
+    YELLOW,
+    goal_with_avoidance_one,
+    is_object_mark,
+    is_ring,
+    light_one,
+    nearest_mark,
+    steer_one,
+    wrap_one,
+)
 
 from swarm_mj.control import GRIP_NOTHING_IN_REACH, Command, Controller, Observation
 
@@ -339,21 +348,6 @@ TURN_CRUISE = math.radians(60)
 
 
 @numba.njit(cache=True, nogil=True)
-def _is_object(colour) -> bool:
-    """An object's colour mark: LED colours are pure (each channel 0 or 1), marks are not."""
-    for c in range(3):
-        if 0.2 < colour[c] < 0.8:
-            return True
-    return False
-
-
-@numba.njit(cache=True, nogil=True)
-def _is_yellow(colour) -> bool:
-    """A waiting harvester's ring (harvester carrying: yellow)."""
-    return colour[0] > 0.5 and colour[1] > 0.8 and colour[2] < 0.5
-
-
-@numba.njit(cache=True, nogil=True)
 def _step(sense, memory, params, out):
     """One control cycle of every robot: the Fig. 7 transitions, then the actions. Updates the
     robots' records (``memory``, MEMORY) in place and writes out's left, right, grip and release.
@@ -505,10 +499,10 @@ def _nearest(i, sense):
     for j in range(sense.blob_distance.shape[1]):
         if not sense.blob_valid[i, j]:
             continue
-        if _is_object(sense.blob_colour[i, j]):
+        if is_object_mark(sense.blob_colour[i, j]):
             if best_o < 0 or sense.blob_distance[i, j] < sense.blob_distance[i, best_o]:
                 best_o = j
-        if _is_yellow(sense.blob_colour[i, j]):
+        if is_ring(sense.blob_colour[i, j], YELLOW):
             if best_y < 0 or sense.blob_distance[i, j] < sense.blob_distance[i, best_y]:
                 best_y = j
     return best_o, best_y
@@ -517,23 +511,9 @@ def _nearest(i, sense):
 @numba.njit(cache=True, nogil=True)
 def _offer(i, sense):
     """Robot i's nearest object mark within 0.2 m of a yellow ring (blob index, -1: none)."""
-    best_offer = -1
-    nb = sense.blob_distance.shape[1]
-    for j in range(nb):
-        if not (sense.blob_valid[i, j] and _is_object(sense.blob_colour[i, j])):
-            continue
-        if best_offer >= 0 and sense.blob_distance[i, j] >= sense.blob_distance[i, best_offer]:
-            continue
-        xj = sense.blob_distance[i, j] * math.cos(sense.blob_bearing[i, j])
-        yj = sense.blob_distance[i, j] * math.sin(sense.blob_bearing[i, j])
-        for q in range(nb):
-            if sense.blob_valid[i, q] and _is_yellow(sense.blob_colour[i, q]):
-                xq = sense.blob_distance[i, q] * math.cos(sense.blob_bearing[i, q])
-                yq = sense.blob_distance[i, q] * math.sin(sense.blob_bearing[i, q])
-                if (xj - xq) ** 2 + (yj - yq) ** 2 < 0.2**2:
-                    best_offer = j
-                    break
-    return best_offer
+    return nearest_mark(
+        sense.blob_distance[i], sense.blob_bearing[i], sense.blob_colour[i], sense.blob_valid[i], YELLOW, 0.2, True
+    )
 
 
 @numba.njit(cache=True, nogil=True)

@@ -33,7 +33,7 @@ from typing import NamedTuple
 
 import numba
 import numpy as np
-from swarm_mj.controllers.behaviours import goal_with_avoidance_one, is_object_mark, light_one, steer_one, wrap_one
+from swarm_mj.controllers.behaviours import BLUE, goal_with_avoidance_one, light_one, nearest_mark, steer_one, wrap_one
 
 from swarm_mj.control import GRIP_NOTHING_IN_REACH, Command, Controller, Observation
 
@@ -397,27 +397,15 @@ def _step(sense, memory, cost, params, out):
 @numba.njit(cache=True, nogil=True)
 def _free_object(i, sense):
     """Robot i's nearest object mark that no blue ring is next to (blob index, -1: none)."""
-    best = -1
-    nb = sense.blob_distance.shape[1]
-    for j in range(nb):
-        if not (sense.blob_valid[i, j] and is_object_mark(sense.blob_colour[i, j])):
-            continue
-        if best >= 0 and sense.blob_distance[i, j] >= sense.blob_distance[i, best]:
-            continue
-        xj = sense.blob_distance[i, j] * math.cos(sense.blob_bearing[i, j])
-        yj = sense.blob_distance[i, j] * math.sin(sense.blob_bearing[i, j])
-        taken = False
-        for q in range(nb):
-            c = sense.blob_colour[i, q]
-            if sense.blob_valid[i, q] and c[2] > 0.9 and c[0] < 0.1 and c[1] < 0.1:  # a blue ring
-                xq = sense.blob_distance[i, q] * math.cos(sense.blob_bearing[i, q])
-                yq = sense.blob_distance[i, q] * math.sin(sense.blob_bearing[i, q])
-                if (xj - xq) ** 2 + (yj - yq) ** 2 < TAKEN_WITHIN**2:
-                    taken = True
-                    break
-        if not taken:
-            best = j
-    return best
+    return nearest_mark(
+        sense.blob_distance[i],
+        sense.blob_bearing[i],
+        sense.blob_colour[i],
+        sense.blob_valid[i],
+        BLUE,
+        TAKEN_WITHIN,
+        False,
+    )
 
 
 @numba.njit(cache=True, nogil=True)
