@@ -6,6 +6,11 @@ memory is its own): a warm-up, then the scenario's duration through the same loo
 ``swarm-mj run`` (``runner.simulate``) with every phase of the tick timed (physics, sensors,
 controllers, actuation, scenario) and a recording taken as ``swarm-mj run --record`` would
 (recording).
+
+The ``env`` case steps ``pini-20`` through ``swarm_mj.env.make_env`` instead, its group driven
+by a numpy policy over the observation dict (recording as the run case does), and times the
+``pini-20`` run case in the same process, alternately, best of ``ENV_REPEATS`` each: its target
+is at most ``ENV_OVERHEAD_TARGET`` more wall time per simulated second than that run.
 """
 
 from __future__ import annotations
@@ -39,6 +44,12 @@ TARGETS = {
 WARM_UP = 10.0
 #: ``--quick`` times this fraction of each case's duration.
 QUICK_FRACTION = 0.2
+#: The case that steps a scenario as a dm_env environment, and the case it is compared with.
+ENV_CASE, ENV_BASE = "env", "pini-20"
+#: The env case may take this much more wall time per simulated second than its run case.
+ENV_OVERHEAD_TARGET = 0.15
+#: Timed stretches of each, alternated (the best of each counts: the machine may be shared).
+ENV_REPEATS = 3
 
 
 @dataclass(frozen=True)
@@ -57,7 +68,10 @@ def cases() -> list[Case]:
     """The bench cases: the studies' scenes first, then the scale cases by robot count."""
     folder = Path(str(resources.files("swarm_mj.bench_cases")))
     found = [Case(p.stem, p) for p in folder.glob("*.toml")]
-    return sorted(found, key=lambda c: (c.name.startswith("scale-"), sum(s.count for s in c.config().swarm)))
+    found.append(Case(ENV_CASE, folder / f"{ENV_BASE}.toml"))
+    return sorted(
+        found, key=lambda c: (c.name == ENV_CASE, c.name.startswith("scale-"), sum(s.count for s in c.config().swarm))
+    )
 
 
 def machine() -> dict:
@@ -72,14 +86,13 @@ def machine() -> dict:
     return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(), "system": platform.system()}
 
 
-def _measure(case: Case, fidelity: str, quick: bool, queue, plugins: tuple[str, ...] = ()) -> None:
+def _time_run(config: Config, quick: bool) -> tuple[float, float, dict, int, int]:
+    """A warm-up, then the timed stretch as ``swarm-mj run --record`` runs it: (simulated s, wall s,
+    the phases' wall s, physics steps, robots)."""
     from swarm_mj.recorder import Recorder
-    from swarm_mj.registry import load_plugins
     from swarm_mj.runner import Sampler, simulate
     from swarm_mj.world import World
 
-    load_plugins(list(plugins))
-    config = case.config(fidelity)
     world = World(config)
     run = config.run
     world.run(min(WARM_UP, run.duration))
@@ -96,14 +109,75 @@ def _measure(case: Case, fidelity: str, quick: bool, queue, plugins: tuple[str, 
         recorder.close()
         timer["recording"] += time.perf_counter() - r0
         wall = time.perf_counter() - t0
-    steps = world.physics_steps - steps0
+    return seconds, wall, timer, world.physics_steps - steps0, world.n_robots
+
+
+def _env_policy(robot):
+    """A Braitenberg vehicle in numpy over the env's observation dict: forward, away from obstacles."""
+    sin = np.sin(robot.proximity_angles)
+
+    def policy(obs: dict) -> np.ndarray:
+        close = 1.0 - obs["proximity"] / robot.proximity_range  # (n, n_ir) 0 far ... 1 touching
+        turn = -0.3 * (close @ sin)
+        v = 0.1 * (1.0 - close.max(axis=1))
+        return np.clip(np.column_stack([v - turn, v + turn]), -robot.max_speed, robot.max_speed)
+
+    return policy
+
+
+def _time_env(config: Config, quick: bool) -> tuple[float, float, dict, int, int]:
+    """``_time_run``'s stretch, stepped through ``make_env`` with a numpy policy (timed as the
+    "controllers" phase) and its ``record`` outputs."""
+    from swarm_mj.env import make_env
+
+    run = config.run
+    warm, seconds = min(WARM_UP, run.duration), run.duration * (QUICK_FRACTION if quick else 1.0)
+    with tempfile.TemporaryDirectory() as tmp:
+        env = make_env(config, duration=warm + seconds, record=Path(tmp) / "env")
+        policy = _env_policy(env.group.rtype)
+        ts = env.reset()
+        for _ in range(round(warm / run.control_period)):
+            ts = env.step(policy(ts.observation))
+        world = env.world
+        world.timer = timer = defaultdict(float)
+        steps0 = world.physics_steps
+        t0 = time.perf_counter()
+        while not ts.last():
+            c0 = time.perf_counter()
+            action = policy(ts.observation)
+            timer["controllers"] += time.perf_counter() - c0
+            ts = env.step(action)
+        wall = time.perf_counter() - t0
+        env.close()
+    return seconds, wall, timer, world.physics_steps - steps0, world.n_robots
+
+
+def _measure(case: Case, fidelity: str, quick: bool, queue, plugins: tuple[str, ...] = ()) -> None:
+    from swarm_mj.registry import load_plugins
+
+    load_plugins(list(plugins))
+    config = case.config(fidelity)
+    run = config.run
+    extra, target = {}, TARGETS.get((case.name, fidelity))
+    if case.name == ENV_CASE:
+        runs, envs = [], []
+        for _ in range(ENV_REPEATS):
+            runs.append(_time_run(config, quick))
+            envs.append(_time_env(config, quick))
+        seconds, wall, timer, steps, robots = min(envs, key=lambda r: r[1])
+        run_wall = min(r[1] for r in runs)
+        run_rtf = seconds / run_wall
+        extra = {"run_case": ENV_BASE, "run_real_time_factor": run_rtf, "overhead_vs_run": wall / run_wall - 1.0}
+        target = run_rtf / (1.0 + ENV_OVERHEAD_TARGET)
+    else:
+        seconds, wall, timer, steps, robots = _time_run(config, quick)
     share = {k: v / wall for k, v in sorted(timer.items())}
     share["other"] = max(0.0, 1.0 - sum(share.values()))
     queue.put(
         {
             "case": case.name,
             "fidelity": fidelity,
-            "robots": world.n_robots,
+            "robots": robots,
             "sim_seconds": seconds,
             "wall_seconds": wall,
             "real_time_factor": seconds / wall,
@@ -112,7 +186,8 @@ def _measure(case: Case, fidelity: str, quick: bool, queue, plugins: tuple[str, 
             "control_period": run.control_period,
             "share": share,
             "peak_memory_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
-            "target_real_time_factor": TARGETS.get((case.name, fidelity)),
+            "target_real_time_factor": target,
+            **extra,
         }
     )
 
@@ -168,12 +243,17 @@ HEADER = (
 
 def format_row(r: dict) -> str:
     s = r["share"]
-    target = f"{r['target_real_time_factor']:g}" if r["target_real_time_factor"] else "–"
+    target = f"{r['target_real_time_factor']:.3g}" if r["target_real_time_factor"] else "–"
+    env = (
+        f"  {r['overhead_vs_run']:+.0%} wall per sim s vs {r['run_case']} ({r['run_real_time_factor']:.1f}x)"
+        if "overhead_vs_run" in r
+        else ""
+    )
     return (
         f"{r['case']:<12} {r['fidelity']:<5} {r['robots']:>6} {r['real_time_factor']:>8.1f} {target:>6} "
         f"{r['us_per_step']:>8.0f} {s.get('physics', 0):>7.0%} {s.get('sensors', 0):>7.0%} "
         f"{s.get('controllers', 0):>7.0%} {s.get('actuation', 0):>7.0%} {s.get('scenario', 0):>6.0%} "
-        f"{s.get('recording', 0):>6.0%} {r['peak_memory_mb']:>6.0f}"
+        f"{s.get('recording', 0):>6.0%} {r['peak_memory_mb']:>6.0f}{env}"
     )
 
 

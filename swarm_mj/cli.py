@@ -147,7 +147,7 @@ def _bench_parser(sub) -> None:
         action="append",
         dest="cases",
         metavar="NAME",
-        help="run only this case (repeatable): brutschy-18, pini-20, scale-18 ... scale-1000",
+        help="run only this case (repeatable): brutschy-18, pini-20, pini-20-2h, scale-18 ... scale-1000, env",
     )
     bench.add_argument("--fidelity", choices=list(LEVELS), action="append", help="only this fidelity level")
     _plugin_option(bench)

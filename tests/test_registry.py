@@ -102,6 +102,12 @@ KIND_SETUPS = {
         {},
         None,  # delivered_T1.. per task: checked in tests/test_khaluf_scenario.py
     ),
+    "partition_foraging": (
+        read_toml(ROOT / "runs" / "pini2013" / "base.toml")["arena"],
+        {"robot": "footbot", "count": 4, "start_zone": "start", "controller": "task_partition", "fidelity": "fast"},
+        {},
+        {"objects_delivered", "robots_carrying", "objects_on_floor", "stock"},
+    ),
     "harvest_store": (
         {"preset": "brutschy2012-asymmetric"},
         {"robot": "sbot", "count": 6, "start_zone": "nest", "controller": "interface_delay", "fidelity": "fast"},
