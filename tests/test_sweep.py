@@ -128,6 +128,9 @@ def test_external_scheduler(local, tmp_path):
         pd.testing.assert_frame_equal(
             _comparable(pd.read_parquet(out / "runs.parquet")), _comparable(pd.read_parquet(local / "runs.parquet"))
         )
+        # and each run's series is the same file, byte for byte, as the local cluster's
+        for path in sorted((local / "series").glob("*.parquet")):
+            assert (out / "series" / path.name).read_bytes() == path.read_bytes(), path.name
     finally:
         stop_all(procs)
 
