@@ -1,43 +1,200 @@
-"""Brutschy et al. 2012 reproduction report: Table 1, Fig. 9 crossover, Fig. 10 heat maps,
-Fig. 11 numbers, Fig. 12, Fig. 13 and the real-robot set-up, ours beside the paper's.
+"""Brutschy et al. 2012 reproduction report: Table 1 and Fig. 8 (fixed allocations), Fig. 9
+(switching cost), Fig. 10 (m x k), Fig. 11 (m = 0, 8, 50), Fig. 12 (swarm size), Fig. 13
+(adaptivity) and the real-robot set-up (Sect. 6), ours beside the paper's, with a status table.
 
-Each sweep output is recognised by the ``name`` in its sweep.json (table1, fig9, ...); any
-subset can be given. Figures go to the figures folder, REPORT.md into the study folder.
+``write_report`` first extracts the sweep outputs it is given (any of the ``runs/brutschy2012``
+sweeps, recognised by the ``name`` in their sweep.json) into the study's compressed result
+tables, ``results/runs.csv.gz`` (one row per run: its sweep, condition, seed and final metrics)
+and ``results/series.csv.gz`` (P, R and the cumulative switches at every sample of the runs of
+the fig11, fig13 and real_robots sweeps); it then writes REPORT.md from those tables alone, so
+the committed tables regenerate it (``swarm-mj report runs/brutschy2012``, no ``--from``).
+Outputs given again replace their sweep's rows.
 """
 
 from __future__ import annotations
 
 import json
-import os
-import platform
-from datetime import date
+import tomllib
 from pathlib import Path
 
-import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
 from swarm_mj import plots
-from swarm_mj.bench import machine
+from swarm_mj.config import read_toml, set_dotted, validate
 from swarm_mj.scenarios.harvest_store import mean_absolute_error
 from swarm_mj.sweep import load_results
 
+plt = plots.plt
+
 N = 18
+#: the paper's numbers (Sect. 5-6, Table 1)
 PAPER = {
     "table1": {
         "symmetric": {"r_opt": "0.43/0.50/0.50/0.56/0.60", "p_max": "234.6/383.5/397.0/404.0/415.0"},
         "asymmetric": {"r_opt": "0.52/0.62/0.67/0.67/0.72", "p_max": "191.7/366.0/386.0/394.5/414.0"},
     },
+    "p_max_median": {"symmetric": 397.0, "asymmetric": 386.0},
+    "fig8": "the best fixed allocation ratio lies at the arena ratio (0.5 symmetric, 0.67 asymmetric)",
     "fig9_crossover": 22.0,
+    "fig10": "low MAE for m in [5, 15] and small k; few switches for m >= 5",
     "fig11": {
-        0: {"p_rel": "0.79/0.81/0.82", "mae": "0.103/0.109/0.118"},
-        8: {"p_rel": "0.91/0.95/0.97", "mae": "0.053/0.067/0.078"},
-        50: {"p_rel": "0.60/0.68/0.76", "mae": "0.179/0.222/0.276"},
+        0: {"p_rel": (0.79, 0.81, 0.82), "mae": (0.103, 0.109, 0.118)},
+        8: {"p_rel": (0.91, 0.95, 0.97), "mae": (0.053, 0.067, 0.078)},
+        50: {"p_rel": (0.60, 0.68, 0.76), "mae": (0.179, 0.222, 0.276)},
     },
-    "fig13_p_rel": "0.90/0.93/0.95",
+    "fig12": "P grows sub-linearly with N and falls at the high end; P/(N P_maxN) falls at large N",
+    "fig13_p_rel": (0.90, 0.93, 0.95),
+    "real_objects": 40,
     "real": "2 harvesters / 2 storers after an initial period of frequent switches; 40 objects in 90 min",
 }
 ARENA_RATIO = {"symmetric": 0.5, "asymmetric": 0.67}
+#: the sweeps whose per-sample series the report needs (the curves and S_2min)
+SERIES_SWEEPS = ("fig11", "fig13", "fig13_fold", "real_robots")
+SERIES_COLUMNS = ["sweep", "run_id", "t", "objects_collected", "allocation_ratio", "switches"]
+RUN_COLUMNS = [
+    "sweep",
+    "run_id",
+    "overrides",
+    "case",
+    "arena",
+    "controller",
+    "N",
+    "n_store",
+    "m",
+    "k",
+    "gamma",
+    "switch_cost",
+    "first_role",
+    "fold_switch_wait",
+    "start_zone",
+    "objects",
+    "r_opt",
+    "interface_move_time",
+    "duration_min",
+    "fidelity",
+    "seed",
+    "status",
+    "error",
+    "objects_collected",
+    "allocation_ratio_final",
+    "allocation_ratio_before_move",
+    "mae",
+    "mae_before",
+    "mae_after",
+    "switches_total",
+    "wall_seconds",
+]
+METRICS = [
+    "objects_collected",
+    "allocation_ratio_final",
+    "allocation_ratio_before_move",
+    "mae",
+    "mae_before",
+    "mae_after",
+    "switches_total",
+    "wall_seconds",
+]
+WINDOW = 120.0  # s, the paper's S_2min window
+FLOAT_COLUMNS = ["n_store", "m", "k", "gamma", "switch_cost", "r_opt", "interface_move_time", "duration_min", *METRICS]
+
+
+# --- extraction: sweep outputs -> committed tables -----------------------------------------------
+
+
+def _value(value):
+    if isinstance(value, str) and value[:1] in "{[":
+        return json.loads(value)
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def _condition(study: Path, sweep: dict, row: pd.Series) -> dict:
+    """The run's condition (arena, controller, parameters ...) from its sweep's base file and its
+    overrides (the sweep point)."""
+    point = sweep["points"][int(row["point"])] if "point" in row else {k: _value(row[k]) for k in sweep["keys"]}
+    data = read_toml(study / sweep["base"])
+    for key, value in point.items():
+        if key != "name":
+            set_dotted(data, key, value)
+    cfg = validate(data)
+    s = cfg.swarm[0]
+    p = {**s.controller_class.PARAMS, **s.params}
+    sc = {**cfg.scenario.scenario_class.PARAMS, **cfg.scenario.params}
+    preset = cfg.arena.preset or ""
+    return {
+        "sweep": sweep["name"],
+        "run_id": row["run_id"],
+        "overrides": json.dumps(point, sort_keys=True),
+        "case": point.get("name", ""),
+        "arena": preset.removeprefix("brutschy2012-"),
+        "controller": s.controller,
+        "N": s.count,
+        "n_store": p.get("n_store") if p.get("n_store") is not None else np.nan,
+        "m": float(p["m"]),
+        "k": float(p["k"]),
+        "gamma": float(p["gamma"]),
+        "switch_cost": float(p["switch_cost"]),
+        "first_role": p["first_role"],
+        "fold_switch_wait": bool(p["fold_switch_wait"]),
+        "start_zone": s.start_zone or "",
+        "objects": sc["objects"],
+        "r_opt": float(sc["r_opt"]),
+        "interface_move_time": np.nan if sc["interface_move_time"] is None else float(sc["interface_move_time"]),
+        "duration_min": cfg.run.duration / 60.0,
+        "fidelity": s.fidelity,
+        "seed": int(row["seed"]),
+    }
+
+
+def extract(study: Path, outputs: list[Path], results: Path) -> None:
+    """Add the runs of ``outputs`` to ``results``/runs.csv.gz and series.csv.gz (replacing
+    earlier rows of the same sweeps)."""
+    if not outputs:
+        return
+    results.mkdir(parents=True, exist_ok=True)
+    runs_path, series_path = results / "runs.csv.gz", results / "series.csv.gz"
+    runs, series = load_tables(results)
+    for out in outputs:
+        sweep = json.loads((Path(out) / "sweep.json").read_text())
+        table, run_series = load_results(Path(out))
+        rows, frames = [], []
+        for _, row in table.iterrows():
+            cond = _condition(study, sweep, row)
+            ok = row["status"] == "ok"
+            error = "" if ok else str(row.get("error", "")).strip().splitlines()[0][:120]
+            metrics = {c: float(row[c]) if ok and c in row else np.nan for c in METRICS}
+            rows.append({**cond, "status": row["status"], "error": error, **metrics})
+            if sweep["name"] in SERIES_SWEEPS and row["run_id"] in run_series:
+                f = run_series[row["run_id"]][SERIES_COLUMNS[2:]].copy()
+                f["t"] = f["t"].round(6)  # sample times as the clock meant them (not 1199.999999999)
+                f.insert(0, "run_id", row["run_id"])
+                f.insert(0, "sweep", sweep["name"])
+                frames.append(f)
+        runs = pd.concat([runs[runs.sweep != sweep["name"]], pd.DataFrame(rows, columns=RUN_COLUMNS)])
+        series = pd.concat(
+            [series[series.sweep != sweep["name"]]] + ([pd.concat(frames)[SERIES_COLUMNS]] if frames else [])
+        )
+    # numeric columns as numbers (an empty start frame would make them objects, written unrounded)
+    runs = runs.astype({c: float for c in FLOAT_COLUMNS}).astype({"N": int, "seed": int})
+    series = series.astype({c: float for c in SERIES_COLUMNS[2:]})
+    gz = {"method": "gzip", "mtime": 0}  # the same tables give the same bytes
+    runs.sort_values(["sweep", "run_id"]).to_csv(runs_path, index=False, float_format="%.6g", compression=gz)
+    series.sort_values(["sweep", "run_id", "t"]).to_csv(series_path, index=False, float_format="%.6g", compression=gz)
+
+
+def load_tables(results: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The committed tables (empty ones where none are)."""
+    runs_path, series_path = results / "runs.csv.gz", results / "series.csv.gz"
+    runs = pd.read_csv(runs_path) if runs_path.exists() else pd.DataFrame(columns=RUN_COLUMNS)
+    series = pd.read_csv(series_path) if series_path.exists() else pd.DataFrame(columns=SERIES_COLUMNS)
+    for col in ("case", "first_role", "start_zone", "error"):
+        runs[col] = ["" if pd.isna(v) else str(v) for v in runs[col]]
+    return runs, series
+
+
+# --- helpers ----------------------------------------------------------------------------------------
 
 
 def q(values, qs=(0.25, 0.5, 0.75), fmt="{:.2f}") -> str:
@@ -48,267 +205,733 @@ def q(values, qs=(0.25, 0.5, 0.75), fmt="{:.2f}") -> str:
     return "/".join(fmt.format(v) for v in np.quantile(values, qs))
 
 
-def _load(outputs: list[Path]) -> dict[str, tuple[pd.DataFrame, dict[str, pd.DataFrame], dict]]:
+def _seeds(seeds) -> str:
+    """Seeds as ranges: 1–15, 17–20."""
+    s = sorted({int(x) for x in seeds})
+    if not s:
+        return "none"
+    parts, start = [], s[0]
+    for a, b in zip(s, s[1:] + [None], strict=True):
+        if b != a + 1:
+            parts.append(f"{start}" if start == a else f"{start}–{a}")
+            start = b
+    return ", ".join(parts)
+
+
+def _plural(n: int, word: str) -> str:
+    return f"{n} {word if n != 1 else word.removesuffix('s')}"
+
+
+def _runs_note(t: pd.DataFrame, what: str = "conditions") -> str:
+    """`sweep`: how many runs, conditions x seeds, minutes, fidelity."""
+    seeds = t.groupby("overrides").seed.nunique()
+    minutes = "/".join(f"{m:g}" for m in sorted(t.duration_min.unique()))
+    sweeps = ", ".join(f"`{s}`" for s in sorted(t.sweep.unique()))
+    per = _plural(seeds.min(), "seeds") if seeds.min() == seeds.max() else f"{seeds.min()}–{seeds.max()} seeds"
+    return (
+        f"{sweeps}: {_plural(len(t), 'runs')} ({_plural(len(seeds), what)} × {per}, seeds {_seeds(t.seed)}; "
+        f"{minutes} min, {'/'.join(sorted(t.fidelity.unique()))})"
+    )
+
+
+def _verdict(held: int, total: int) -> str:
+    if total == 0:
+        return "not run"
+    return "*reproduced*" if held == total else ("*partly*" if held > 0 else "*not reproduced*")
+
+
+def _windows(s: pd.DataFrame, start: float = 0.0, end: float = np.inf) -> np.ndarray:
+    """S_2min: the switches in each whole 2-min window of [start, end) of one run's series."""
+    t, sw = s.t.to_numpy(float), s.switches.to_numpy(float)
+    end = min(end, t[-1])
+    edges = np.arange(start, end + 1e-9, WINDOW)
+    if len(edges) < 2:
+        return np.array([])
+    idx = np.searchsorted(t, edges + 1e-9, side="right") - 1
+    return np.diff(sw[np.clip(idx, 0, len(t) - 1)])
+
+
+def _run_series(series: pd.DataFrame, sweep: str, runs: pd.DataFrame) -> list[pd.DataFrame]:
+    by = {rid: g for rid, g in series[series.sweep == sweep].groupby("run_id")}
+    return [by[r].reset_index(drop=True) for r in runs.run_id if r in by]
+
+
+def _sweep_files(study: Path) -> dict[str, tuple[str, dict]]:
+    """Sweep name -> (file name, its data) for the study's sweep files."""
     found = {}
-    for out in outputs:
-        meta = json.loads((out / "sweep.json").read_text())
-        table, series = load_results(out)
-        found[meta["name"]] = (table[table.status == "ok"], series, meta)
+    for path in sorted(study.glob("*.toml")):
+        data = tomllib.loads(path.read_text())
+        if isinstance(data.get("name"), str) and "base" in data:
+            found[data["name"]] = (path.name, data)
     return found
 
 
-def _arena(preset: str) -> str:
-    return "symmetric" if preset.endswith("symmetric") and "asym" not in preset else "asymmetric"
+def _command(study: Path, name: str, t: pd.DataFrame, files: dict) -> str:
+    """The swarm-mj sweep command that makes the runs of sweep ``name`` in ``t``."""
+    file, data = files.get(name, (f"{name}.toml", {}))
+    args = [f"swarm-mj sweep runs/{study.name}/{file}", f"--out OUT/{name}"]
+    seeds = sorted(t.seed.unique())
+    reps = data.get("repetitions", 1)
+    if seeds != list(range(1, len(seeds) + 1)):
+        args.append(f"(seeds {_seeds(seeds)})")
+    elif len(seeds) != reps:
+        args.append(f"--repetitions {len(seeds)}")
+    points = [json.loads(o) for o in t.overrides.unique()]
+    grid = data.get("grid", {})
+    case_names = [c.get("name") for c in data.get("cases", [])]
+    used = sorted({p["name"] for p in points if "name" in p})
+    if case_names and set(used) != set(case_names):
+        args += [f"--case {json.dumps(c)}" for c in used]
+    case_keys = {k for c in data.get("cases", []) for k in c}
+    keys = sorted({k for p in points for k in p} - case_keys)
+    for key in keys:
+        values = sorted({json.dumps(p[key]) for p in points if key in p}, key=lambda v: (len(v), v))
+        values = sorted(values, key=lambda v: json.loads(v) if v[:1] not in '"tf' else v)
+        if set(values) != {json.dumps(v) for v in grid.get(key, [])}:
+            args.append(f"--grid '{key}=[{', '.join(values)}]'")
+    return " ".join(args)
 
 
-def table1(table: pd.DataFrame) -> dict:
-    """Per arena: R_opt and P_max18 per seed (the best fixed allocation of that seed), and the
-    optimum of the median curve."""
+# --- the sections --------------------------------------------------------------------------------
+
+
+def table1(t: pd.DataFrame) -> dict:
+    """Per arena: R_opt and P_max18 per seed (the best fixed allocation of that seed, ties to the
+    fewer storers), their medians, and the median P curve over N_s."""
     out = {}
-    for preset, runs in table.groupby("arena.preset"):
-        arena = _arena(preset)
+    for arena, runs in t.groupby("arena"):
+        runs = runs.sort_values(["seed", "n_store"])
         best = runs.loc[runs.groupby("seed").objects_collected.idxmax()]
-        curve = runs.groupby("swarm.0.params.n_store").objects_collected.median()
-        ns_opt = int(curve.idxmax())
+        curve = runs.groupby("n_store").objects_collected.median()
+        r = best.n_store.to_numpy(float) / N
+        p = best.objects_collected.to_numpy(float)
         out[arena] = {
-            "r_opt_per_seed": best["swarm.0.params.n_store"].to_numpy() / N,
-            "p_max_per_seed": best.objects_collected.to_numpy(),
-            "r_opt": ns_opt / N,
-            "p_max": float(curve.max()),
+            "r_opt_per_seed": r,
+            "p_max_per_seed": p,
+            "r_opt": float(np.median(r)),
+            "p_max": float(np.median(p)),
             "curve": curve,
-            "seeds": runs.seed.nunique(),
+            "curve_r_opt": float(curve.idxmax()) / N,
+            "curve_p_max": float(curve.max()),
+            "runs": runs,
         }
     return out
 
 
-def crossover(table: pd.DataFrame) -> tuple[float | None, pd.DataFrame]:
-    med = table.groupby(["swarm.0.params.switch_cost", "swarm.0.controller"]).objects_collected.median().unstack()
-    diff = (med["interface_delay"] - med["single_group"]).dropna()
-    cs = diff.index.to_numpy(float)
-    d = diff.to_numpy()
-    for i in range(len(d) - 1):
-        if d[i] <= 0 < d[i + 1] or d[i] < 0 <= d[i + 1]:
-            return float(cs[i] + (cs[i + 1] - cs[i]) * (-d[i]) / (d[i + 1] - d[i])), med
-    return None, med
-
-
-def _section_header(study: Path, figures: Path) -> list[str]:
-    """The title, the date and machine of the report, and the study's REPORT_NOTES.md (if any)."""
-    lines = [
-        "# Brutschy et al. 2012 in swarm_mj: reproduction report",
+def _section_table1(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict, dict]:
+    sub = t[t.sweep == "table1"]
+    lines = ["## Table 1 and Fig. 8: fixed allocations (N = 18)", ""]
+    if sub.empty:
+        return lines + ["(not run: `swarm-mj sweep runs/brutschy2012/table1.toml`)", ""], {}, {}
+    t1 = table1(sub)
+    lines += [
+        f"{_runs_note(sub)}: arenas × fixed N_s. R_opt and P_max18 per seed: the fixed allocation N_s / N with the "
+        "most objects collected in that seed's runs, and its P; the quantiles are over seeds (the paper's over "
+        "its 100 runs). Our R_opt and P_max18 (used for P/P_max18 and the MAE in Figs. 11 and 13) are the "
+        "medians over seeds.",
         "",
-        f"Generated by `swarm-mj report runs/brutschy2012 --from ...` on {date.today().isoformat()}; runs made on "
-        f"{machine()['cpu'] or platform.machine()}, {os.cpu_count()} cores. Figures: the `--figures` folder "
-        f"(`{figures.name}/`), named below.",
-        "Quantiles are written 25/50/75 % (or 1/25/50/75/99 % where the paper does), as in the paper. "
-        "The paper used 100 runs per condition; the number of runs here is given for every result.",
-        "",
+        "| arena | R_opt ours (1/25/50/75/99 %) | R_opt paper | P_max18 ours | P_max18 paper | "
+        "optimum of the median curve | N_s run |",
+        "|---|---|---|---|---|---|---|",
     ]
-    notes = study / "REPORT_NOTES.md"
-    return lines + (notes.read_text().splitlines() + [""] if notes.exists() else [])
-
-
-def _section_table1(t1: dict, figures: Path) -> list[str]:
-    """Table 1 (R_opt, P_max18 per arena) and its figure, from the table1 sweep's results (see ``table1``)."""
-    lines = [
-        "## Table 1: optimal fixed allocation (N = 18)",
-        "",
-        "| arena | R_opt ours (1/25/50/75/99 %) | R_opt paper | P_max18 ours | P_max18 paper | runs |",
-        "|---|---|---|---|---|---|",
-    ]
+    qs = (0.01, 0.25, 0.5, 0.75, 0.99)
     fig, ax = plt.subplots(figsize=(6, 3.5))
+    status = {}
     for arena, res in sorted(t1.items()):
-        qs = (0.01, 0.25, 0.5, 0.75, 0.99)
+        ns = sorted(res["curve"].index)
         lines.append(
-            f"| {arena} | {q(res['r_opt_per_seed'], qs)} (median curve: {res['r_opt']:.2f}) | "
-            f"{PAPER['table1'][arena]['r_opt']} | {q(res['p_max_per_seed'], qs, '{:.1f}')} "
-            f"(median curve: {res['p_max']:.1f}) | {PAPER['table1'][arena]['p_max']} | "
-            f"{len(res['curve'])} allocations × {res['seeds']} seeds |"
+            f"| {arena} | {q(res['r_opt_per_seed'], qs)} | {PAPER['table1'][arena]['r_opt']} | "
+            f"{q(res['p_max_per_seed'], qs, '{:.1f}')} | {PAPER['table1'][arena]['p_max']} | "
+            f"R = {res['curve_r_opt']:.2f}, P = {res['curve_p_max']:.1f} | {ns[0]:g}–{ns[-1]:g} |"
         )
-        ax.plot(res["curve"].index / N, res["curve"].to_numpy(), marker="o", label=arena)
+        scale = 1 / res["p_max"] if res["p_max"] > 0 else np.nan
+        ax.plot(res["curve"].index / N, res["curve"].to_numpy() * scale, marker="o", label=f"{arena} (ours)")
         ax.axvline(ARENA_RATIO[arena], ls=":", color="0.5")
-    ax.set_xlabel("allocation ratio R = N_s / N")
-    ax.set_ylabel("objects collected in 60 min (median)")
+        runs = _runs_note(res["runs"], "allocations")
+        r, p = res["r_opt"], res["p_max"]
+        paper_p = PAPER["p_max_median"][arena]
+        if arena == "asymmetric":
+            ok_r, crit_r = 0.62 <= r <= 0.67, "median R_opt within 0.62–0.67"
+        else:
+            ok_r, crit_r = abs(r - 0.5) <= 0.06, "median R_opt within 0.50 ± 0.06"
+        ok_p = abs(p / paper_p - 1) <= 0.05
+        curve = res["curve"].sort_values(ascending=False)
+        per_seed = pd.Series(np.rint(res["r_opt_per_seed"] * N)).value_counts().sort_index()
+        reason_r = (
+            f"the two best allocations of the median curve, N_s = {curve.index[0]:g} and {curve.index[1]:g}, "
+            f"collect {curve.iloc[0]:.0f} and {curve.iloc[1]:.0f}: the optimum is flat across one robot "
+            f"(0.056 of R), and the per-seed optimum falls on "
+            + ", ".join(f"N_s = {k:g} in {c} seed{'s' if c != 1 else ''}" for k, c in per_seed.items())
+            + f" of {len(res['r_opt_per_seed'])}; the optimum of the median curve is R = {res['curve_r_opt']:.2f}"
+        )
+        other = [a for a in t1 if a != arena]
+        reason_p = "the cruise speed (assumed, Calibration below) sets P"
+        if other and t1[other[0]]["p_max"] > 0:
+            ratio_ours = p / t1[other[0]]["p_max"]
+            ratio_paper = paper_p / PAPER["p_max_median"][other[0]]
+            reason_p += (
+                f"; it was calibrated on the asymmetric arena, and our {arena}/{other[0]} ratio of P_max18 is "
+                f"{ratio_ours:.2f} against the paper's {ratio_paper:.2f}: the parts of the task the paper does not "
+                "specify (the storers' search of the interface, the 2 s transfer, crowding at the interface) cost "
+                "our robots relatively more in this arena"
+            )
+        status[f"t1_{arena}_r"] = (
+            f"Table 1, {arena}: R_opt",
+            PAPER["table1"][arena]["r_opt"].split("/")[2] + " (median)",
+            f"{r:.2f} (seeds: {q(res['r_opt_per_seed'], (0, 0.5, 1))} min/med/max)",
+            runs,
+            _verdict(int(ok_r), 1),
+            crit_r,
+            reason_r,
+        )
+        status[f"t1_{arena}_p"] = (
+            f"Table 1, {arena}: P_max18",
+            f"{paper_p:g} (median)",
+            f"{p:.1f} ({p / paper_p - 1:+.1%})",
+            runs,
+            _verdict(int(ok_p), 1),
+            f"median P_max18 within 5 % of {paper_p:g}",
+            reason_p,
+        )
+    ax.set_xlabel("allocation ratio R = N_s / N (fixed)")
+    ax.set_ylabel("P / P_max18 (median over seeds)")
+    ax.set_title("Fig. 8, the N = 18 row")
     ax.legend()
     plots.save(fig, figures / "table1_fixed_allocations.png")
-    return lines + [
+    held = sum(abs(t1[a]["curve_r_opt"] - ARENA_RATIO[a]) <= 0.1 for a in t1)
+    detail = ", ".join(f"{a} {t1[a]['curve_r_opt']:.2f}" for a in sorted(t1))
+    status["fig8"] = (
+        "Fig. 8 (N = 18 row only)",
+        PAPER["fig8"],
+        f"best R of the median curve: {detail}",
+        _runs_note(sub),
+        "*partly*" if held > 0 else "*not reproduced*",
+        "the best fixed ratio of the median curve within ± 0.1 of the arena ratio in both arenas; only N = 18 "
+        "of the paper's N = 1–30 was run, so at best *partly*",
+        f"{held} of {len(t1)} arenas meet the criterion at N = 18; Fig. 8's other rows (N ≠ 18) need the table1 "
+        "sweep at other swarm sizes, not run within the budget",
+    )
+    lines += [
         "",
-        "Acceptance: optimum ratio near the arena ratio (symmetric 0.5 ± 0.1, asymmetric 0.67 ± 0.1): "
-        + ", ".join(
-            f"{a} {t1[a]['r_opt']:.2f} ({'ok' if abs(t1[a]['r_opt'] - ARENA_RATIO[a]) <= 0.1 else 'NOT met'})"
-            for a in sorted(t1)
-        ),
+        "Figure `table1_fixed_allocations.png`: median P / P_max18 against the fixed ratio, the N = 18 row of "
+        "Fig. 8 (dotted: the arena ratios). Median P per allocation:",
         "",
+        "| N_s | R | " + " | ".join(sorted(t1)) + " |",
+        "|---|---|" + "---|" * len(t1),
     ]
+    for n in sorted(set().union(*[set(r["curve"].index) for r in t1.values()])):
+        vals = " | ".join(f"{t1[a]['curve'].get(n, np.nan):.1f}" for a in sorted(t1))
+        lines.append(f"| {n:g} | {n / N:.2f} | {vals} |")
+    return lines + [""], status, t1
 
 
-def _section_fig9(table: pd.DataFrame, figures: Path) -> list[str]:
-    """Fig. 9: P against the switching cost, the method against a single group, and the crossover; fig9 sweep."""
-    cross, med = crossover(table)
-    lines = [
-        "## Fig. 9: switching cost, two groups (method) against a single group",
+def crossover(med: pd.DataFrame) -> float | None:
+    """The switching cost where the median P of the method and of a single group are equal
+    (linear interpolation between the grid points; the first crossing)."""
+    if "interface_delay" not in med or "single_group" not in med:
+        return None
+    diff = (med["interface_delay"] - med["single_group"]).dropna()
+    cs, d = diff.index.to_numpy(float), diff.to_numpy()
+    for i in range(len(d) - 1):
+        if d[i] <= 0 < d[i + 1] or d[i] < 0 <= d[i + 1]:
+            return float(cs[i] + (cs[i + 1] - cs[i]) * (-d[i]) / (d[i + 1] - d[i]))
+    return None
+
+
+def _section_fig9(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict]:
+    sub = t[t.sweep == "fig9"]
+    lines = ["## Fig. 9: switching cost, two groups (the method) against a single group", ""]
+    if sub.empty:
+        return lines + ["(not run: `swarm-mj sweep runs/brutschy2012/fig9.toml`)", ""], {}
+    med = sub.groupby(["switch_cost", "controller"]).objects_collected.median().unstack()
+    cross = crossover(med)
+    lines += [
+        f"{_runs_note(sub)}. Crossover (the median P of the two swarms equal, interpolated): ours "
+        f"{'none in the range run' if cross is None else f'{cross:.1f} s'}, paper ≈ {PAPER['fig9_crossover']:.0f} s.",
         "",
-        f"Crossover (median P of the two swarms equal): ours {cross if cross is None else f'{cross:.1f}'} s, "
-        f"paper ≈ {PAPER['fig9_crossover']:.0f} s ({table.seed.nunique()} seeds per point).",
-        "",
-        "| c_s (s) | P method (median) | P single group (median) |",
+        "| c_s (s) | P method (25/50/75 %) | P single group (25/50/75 %) |",
         "|---|---|---|",
     ]
-    for cs, row in med.iterrows():
-        lines.append(f"| {cs:g} | {row.get('interface_delay', np.nan):.1f} | {row.get('single_group', np.nan):.1f} |")
+    for cs in med.index:
+        g = sub[sub.switch_cost == cs]
+        a = g[g.controller == "interface_delay"].objects_collected
+        b = g[g.controller == "single_group"].objects_collected
+        lines.append(f"| {cs:g} | {q(a, fmt='{:.0f}')} | {q(b, fmt='{:.0f}')} |")
     fig, ax = plt.subplots(figsize=(6, 3.5))
     for ctrl, label in (("interface_delay", "two groups (method)"), ("single_group", "single group")):
-        g = table[table["swarm.0.controller"] == ctrl].groupby("swarm.0.params.switch_cost").objects_collected
-        ax.fill_between(g.quantile(0.25).index, g.quantile(0.25), g.quantile(0.75), alpha=0.25)
-        ax.plot(g.median().index, g.median(), label=label)
+        g = sub[sub.controller == ctrl].groupby("switch_cost").objects_collected
+        if g.ngroups:
+            ax.fill_between(g.quantile(0.25).index, g.quantile(0.25), g.quantile(0.75), alpha=0.25)
+            ax.plot(g.median().index, g.median(), marker="o", label=label)
+    if cross is not None:
+        ax.axvline(cross, ls=":", color="0.3")
     ax.set_xlabel("switching cost c_s (s)")
     ax.set_ylabel("P (objects in 60 min)")
     ax.legend()
     plots.save(fig, figures / "fig9_switching_cost.png")
-    at = {c: med.loc[c] for c in (0, 30) if c in med.index}
-    if at:
-        lines += [
-            "",
-            "Acceptance: "
-            + "; ".join(
-                f"c_s = {c}: method {r['interface_delay']:.0f} vs single {r['single_group']:.0f} "
-                f"({'method wins' if r['interface_delay'] > r['single_group'] else 'single group wins'})"
-                for c, r in at.items()
-            ),
-            "",
-        ]
-    return lines
+    lines += ["", "Figure `fig9_switching_cost.png` (median and 25–75 %).", ""]
+    if cross is None:
+        verdict = "*not reproduced*"
+    else:
+        verdict = "*reproduced*" if abs(cross - 22.0) <= 4.0 else "*partly*"
+    status = {
+        "fig9": (
+            "Fig. 9: crossover",
+            "≈ 22 s",
+            "none in the range run" if cross is None else f"{cross:.1f} s",
+            _runs_note(sub),
+            verdict,
+            "crossover within 22 ± 4 s (*partly*: a crossover outside it; the single group wins below it, "
+            "the method above)",
+        )
+    }
+    return lines, status
+
+
+def _section_fig10(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict]:
+    sub = t[t.sweep == "fig10"]
+    lines = ["## Fig. 10: m × k", ""]
+    if sub.empty:
+        return lines + ["(not run: `swarm-mj sweep runs/brutschy2012/fig10.toml`)", ""], {}
+    lines += [f"{_runs_note(sub, 'cells')}. Heat maps of the medians: `fig10_<arena>_<metric>.png`.", ""]
+    held, total, detail = 0, 0, []
+    for arena, g in sub.groupby("arena"):
+        med = g.groupby(["m", "k"])[["mae", "switches_total", "objects_collected"]].median().reset_index()
+        for col, label in (("mae", "MAE"), ("switches_total", "S_tot"), ("objects_collected", "P")):
+            fig, ax = plt.subplots(figsize=(6, 4))
+            plots.heat_map(ax, med, "k", "m", col, fmt="{:.2f}" if col == "mae" else "{:.0f}")
+            ax.set_title(f"{arena}: median {label}")
+            plots.save(fig, figures / f"fig10_{arena}_{col}.png")
+        best = med.loc[med.mae.idxmin()]
+        total += 1
+        held += 5 <= best.m <= 15
+        detail.append(f"{arena} m = {best.m:g}, k = {best.k:g} (MAE {best.mae:.3f})")
+        lines.append(f"- {arena}: lowest median MAE {best.mae:.3f} at m = {best.m:g}, k = {best.k:g}.")
+    status = {
+        "fig10": (
+            "Fig. 10: m × k",
+            PAPER["fig10"],
+            "lowest median MAE at " + "; ".join(detail),
+            _runs_note(sub, "cells"),
+            _verdict(held, total),
+            "the lowest median MAE at m in [5, 15], each arena",
+        )
+    }
+    return lines + [""], status
 
 
 def _section_fig11(
-    table: pd.DataFrame, series: dict[str, pd.DataFrame], figures: Path, r_opt: float, p_max: float | None
-) -> list[str]:
-    """Fig. 11: P/P_max18, MAE and S_tot for m ∈ {0, 8, 50} and their curves over time; fig11 sweep
-    (r_opt, p_max: the asymmetric arena's R_opt and P_max18 from Table 1)."""
-    lines = [
-        "## Fig. 11: shift m ∈ {0, 8, 50}, k = 1, asymmetric arena",
+    t: pd.DataFrame, series: pd.DataFrame, figures: Path, r_opt: float, p_max: float | None
+) -> tuple[list[str], dict]:
+    sub = t[t.sweep == "fig11"]
+    lines = ["## Fig. 11: shift m ∈ {0, 8, 50}, k = 1, asymmetric arena", ""]
+    if sub.empty:
+        return lines + ["(not run: `swarm-mj sweep runs/brutschy2012/fig11.toml`)", ""], {}
+    pm = "none (Table 1 not run)" if p_max is None else f"{p_max:.1f}"
+    lines += [
+        f"{_runs_note(sub)}. P/P_max18 at 60 min with our P_max18 = {pm}; MAE (Eq. 6, R every 5 s) against our "
+        f"R_opt = {r_opt:.2f}{'' if p_max else ' (the arena ratio: Table 1 not run)'} and against the paper's 0.67; "
+        "the robots start as storers (R = 1); S_2min: the switches in each 2-min window, pooled over "
+        "the windows of all runs (the paper's box plots give no numbers); S_tot: all switches in 60 min.",
         "",
-        f"P/P_max18 uses our P_max18 = {p_max if p_max is None else f'{p_max:.1f}'}; MAE (Eq. 6) against our "
-        f"R_opt = {r_opt:.2f} (and against the paper's 0.67).",
-        "",
-        "| m | P/P_max18 ours | paper | MAE ours (our R_opt) | MAE ours (0.67) | paper | S_tot ours | runs |",
-        "|---|---|---|---|---|---|---|---|",
+        "| m | P/P_max18 ours | paper | MAE ours (our R_opt) | MAE ours (0.67) | paper | S_2min ours "
+        "(25/50/75 %, max) | S_tot ours | R at 5 / 10 min (median) | runs |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))
-    for m, runs in table.groupby("swarm.0.params.m"):
-        mae_ours = [mean_absolute_error(series[r].allocation_ratio, r_opt) for r in runs.run_id]
-        p_rel = runs.objects_collected / p_max if p_max else runs.objects_collected * np.nan
+    fig, axes = plt.subplots(1, 3, figsize=(14, 3.5))
+    stats, boxes = {}, []
+    for i, (m, runs) in enumerate(sub.groupby("m")):
+        s = _run_series(series, "fig11", runs)
+        mae = np.array([mean_absolute_error(x.allocation_ratio, r_opt) for x in s])
+        p_rel = runs.objects_collected.to_numpy(float) / p_max if p_max else np.full(len(runs), np.nan)
+        s2 = np.concatenate([_windows(x) for x in s]) if s else np.array([])
         ref = PAPER["fig11"].get(int(m), {})
+        paper_p = "/".join(f"{v:.2f}" for v in ref.get("p_rel", ())) or "–"
+        paper_mae = "/".join(f"{v:.3f}" for v in ref.get("mae", ())) or "–"
+        s2_text = f"{q(s2, fmt='{:.0f}')}, {s2.max():.0f}" if len(s2) else "–"
+        early = [
+            np.median([x.allocation_ratio[x.t <= minute * 60 + 1e-6].iloc[-1] for x in s]) if s else np.nan
+            for minute in (5, 10)
+        ]
         lines.append(
-            f"| {m:g} | {q(p_rel)} | {ref.get('p_rel', '–')} | {q(mae_ours, fmt='{:.3f}')} | "
-            f"{q(runs.mae, fmt='{:.3f}')} | {ref.get('mae', '–')} | {q(runs.switches_total, fmt='{:.0f}')} | "
+            f"| {m:g} | {q(p_rel)} | {paper_p} | {q(mae, fmt='{:.3f}')} | {q(runs.mae, fmt='{:.3f}')} | "
+            f"{paper_mae} | {s2_text} | {q(runs.switches_total, fmt='{:.0f}')} | {early[0]:.2f} / {early[1]:.2f} | "
             f"{len(runs)} |"
         )
-        s = [series[r] for r in runs.run_id]
-        plots.quantile_band(
-            axes[0],
-            s,
-            "objects_collected",
-            label=f"m = {m:g}",
-            colour=f"C{len(axes[0].lines)}",
-            scale=1 / p_max if p_max else 1.0,
-        )
-        plots.quantile_band(axes[1], s, "allocation_ratio", label=f"m = {m:g}", colour=f"C{len(axes[1].lines)}")
+        stats[int(m)] = {"p_rel": p_rel, "mae": mae, "s2": s2, "runs": runs}
+        boxes.append((f"m = {m:g}", s2))
+        if s:
+            plots.quantile_band(
+                axes[0], s, "objects_collected", label=f"m = {m:g}", colour=f"C{i}", scale=1 / p_max if p_max else 1.0
+            )
+            plots.quantile_band(axes[1], s, "allocation_ratio", label=f"m = {m:g}", colour=f"C{i}")
     axes[0].set_ylabel("P / P_max18" if p_max else "P")
     axes[1].set_ylabel("R = N_s / N")
     axes[1].axhline(r_opt, ls=":", color="0.3")
-    for ax in axes:
-        ax.legend()
+    boxes = [(name, b) for name, b in boxes if len(b)]
+    if boxes:
+        axes[2].boxplot([b for _, b in boxes], tick_labels=[name for name, _ in boxes])
+    axes[2].set_ylabel("S_2min")
+    for ax in axes[:2]:
+        ax.legend(fontsize=7)
     plots.save(fig, figures / "fig11_shift.png")
-    return lines + [""]
-
-
-def _section_fig10(table: pd.DataFrame, figures: Path) -> list[str]:
-    """Fig. 10: the lowest median MAE per arena over m × k, and the heat maps; fig10 sweep."""
-    lines = [
-        "## Fig. 10: m × k",
+    lines += [
         "",
-        f"Heat maps of the median MAE, S_tot and P/P_max18 ({table.seed.nunique()} seeds per cell): "
-        "`fig10_<arena>_<metric>.png`.",
+        "Figure `fig11_shift.png`: P/P_max18 and R over time (median, 1–99 %), and S_2min box plots, as the paper's "
+        "Fig. 11.",
         "",
     ]
-    for case, sub in table.groupby("name"):
-        med = sub.groupby(["swarm.0.params.m", "swarm.0.params.k"])[["mae", "switches_total", "objects_collected"]]
-        med = med.median().reset_index()
-        for col, label in (("mae", "MAE"), ("switches_total", "S_tot"), ("objects_collected", "P")):
-            fig, ax = plt.subplots(figsize=(6, 4))
-            plots.heat_map(
-                ax, med, "swarm.0.params.k", "swarm.0.params.m", col, fmt="{:.2f}" if col == "mae" else "{:.0f}"
-            )
-            ax.set_title(f"{case}: median {label}")
-            plots.save(fig, figures / f"fig10_{case}_{col}.png")
-        best = med.loc[med.mae.idxmin()]
-        lines.append(
-            f"- {case}: lowest median MAE {best.mae:.3f} at m = {best['swarm.0.params.m']:g}, "
-            f"k = {best['swarm.0.params.k']:g} (paper: low MAE for m ∈ [5, 15] and small k)."
+    status = {}
+    note = _runs_note(sub)
+    med = {
+        m: (np.median(v["p_rel"]), np.median(v["mae"]), np.median(v["s2"]) if len(v["s2"]) else np.nan)
+        for m, v in stats.items()
+    }
+    if 8 in stats:
+        v, ref = stats[8], PAPER["fig11"][8]
+        checks = []
+        for key in ("p_rel", "mae"):
+            ok = len(v[key]) and np.all(np.isfinite(v[key]))
+            ours = np.quantile(v[key], (0.25, 0.5, 0.75)) if ok else np.full(3, np.nan)
+            checks += [bool(abs(o - p) <= 0.05) for o, p in zip(ours, ref[key], strict=True)]
+        status["fig11_m8"] = (
+            "Fig. 11, m = 8",
+            f"P/P_max18 {'/'.join(f'{x:.2f}' for x in ref['p_rel'])}, MAE {'/'.join(f'{x:.3f}' for x in ref['mae'])}",
+            f"P/P_max18 {q(v['p_rel'])}, MAE {q(v['mae'], fmt='{:.3f}')}, S_2min median {med[8][2]:.0f}",
+            note,
+            _verdict(sum(checks), len(checks)),
+            f"each 25/50/75 % quantile of P/P_max18 and MAE within ± 0.05 of the paper's ({sum(checks)} of "
+            f"{len(checks)} hold)",
         )
-    return lines + [""]
+    for m, label in ((50, "m = 50"), (0, "m = 0")):
+        if m not in stats or 8 not in stats:
+            continue
+        v, ref = stats[m], PAPER["fig11"][m]
+        if m == 50:
+            checks = [med[50][0] < med[8][0], med[50][1] > med[8][1]]
+            crit = "median P/P_max18 lower and median MAE higher than m = 8's"
+        else:
+            checks = [med[0][0] < med[8][0], med[0][2] > med[8][2]]
+            crit = "median P/P_max18 lower and median S_2min higher than m = 8's (the paper's reading of Fig. 11a)"
+        gap_ours, gap_paper = med[8][0] - med[m][0], PAPER["fig11"][8]["p_rel"][1] - ref["p_rel"][1]
+        gap = f" (gap to m = 8 in median P/P_max18: {gap_ours:.2f}; the paper's: {gap_paper:.2f})"
+        caveat = ""
+        if all(checks) and gap_ours < gap_paper / 2:
+            caveat = (
+                f"the ordering holds, but the gap to m = 8 ({gap_ours:.2f}) is less than half the paper's "
+                f"({gap_paper:.2f}): {REASONS[f'fig11_m{m}']}"
+            )
+        status[f"fig11_m{m}"] = (
+            f"Fig. 11, {label}",
+            f"P/P_max18 {'/'.join(f'{x:.2f}' for x in ref['p_rel'])}, MAE {'/'.join(f'{x:.3f}' for x in ref['mae'])}",
+            f"P/P_max18 {q(v['p_rel'])}, MAE {q(v['mae'], fmt='{:.3f}')}, S_2min median {med[m][2]:.0f}{gap}",
+            note,
+            _verdict(sum(checks), len(checks)),
+            crit,
+            "",
+            caveat,
+        )
+    return lines, status
 
 
-def _section_fig12(table: pd.DataFrame, figures: Path) -> list[str]:
-    """Fig. 12: median P against the swarm size N, table and figure; fig12 sweep."""
-    med = table.groupby("swarm.0.count").objects_collected.median()
-    lines = ["## Fig. 12: swarm size", "", "| N | P (median) | runs |", "|---|---|---|"]
-    lines += [f"| {n} | {p:.1f} | {int((table['swarm.0.count'] == n).sum())} |" for n, p in med.items()]
-    fig, ax = plt.subplots(figsize=(6, 3.5))
-    ax.plot(med.index, med.to_numpy(), marker="o")
-    ax.set_xlabel("N")
-    ax.set_ylabel("P (median)")
-    plots.save(fig, figures / "fig12_swarm_size.png")
-    return lines + [""]
-
-
-def _section_fig13(
-    table: pd.DataFrame, series: dict[str, pd.DataFrame], figures: Path, r_opt: float, p_max: float | None
-) -> list[str]:
-    """Fig. 13: R and MAE before and after the interface moves, P/P_max18, and the curves; fig13 sweep
-    (r_opt, p_max: the asymmetric arena's R_opt and P_max18 from Table 1)."""
-    s = [series[r] for r in table.run_id]
+def _section_fig12(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict]:
+    sub = t[t.sweep == "fig12"]
+    lines = ["## Fig. 12: swarm size", ""]
+    if sub.empty:
+        return lines + ["(not run: `swarm-mj sweep runs/brutschy2012/fig12.toml`)", ""], {}
+    g = sub.groupby("N").objects_collected
+    med = g.median()
+    per = med / med.index.to_numpy(float)
+    lines += [
+        f"{_runs_note(sub, 'swarm sizes')}. Per-robot performance here is P / N (the paper's P / (N P_maxN) needs "
+        "the best fixed allocation of every N, not run).",
+        "",
+        "| N | P (25/50/75 %) | P / N (median) | runs |",
+        "|---|---|---|---|",
+    ]
+    lines += [f"| {n} | {q(g.get_group(n), fmt='{:.0f}')} | {per[n]:.2f} | {g.get_group(n).size} |" for n in med.index]
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))
-    plots.quantile_band(axes[0], s, "objects_collected", scale=1 / p_max if p_max else 1.0)
-    plots.quantile_band(axes[1], s, "allocation_ratio")
+    axes[0].plot(med.index, med.to_numpy(), marker="o")
+    axes[0].set_ylabel("P (median)")
+    axes[1].plot(per.index, per.to_numpy(), marker="o")
+    axes[1].set_ylabel("P / N (median)")
     for ax in axes:
-        ax.axvline(30, ls=":", color="0.3")
+        ax.set_xlabel("N")
+        ax.axvline(18, color="0.7")
+    plots.save(fig, figures / "fig12_swarm_size.png")
+    peak = per.idxmax()
+    falls = len(per) > 1 and peak < per.index.max() and per.iloc[-1] < per.max()
+    status = {
+        "fig12": (
+            "Fig. 12: swarm size",
+            PAPER["fig12"],
+            f"P / N peaks at N = {peak} ({per.max():.2f}), {per.iloc[-1]:.2f} at N = {per.index.max()}",
+            _runs_note(sub, "swarm sizes"),
+            _verdict(int(falls), 1),
+            "median P / N at the largest N below its peak at a smaller N",
+        )
+    }
+    return lines + ["", "Figure `fig12_swarm_size.png`.", ""], status
+
+
+def _fig13_stats(sub: pd.DataFrame, series: pd.DataFrame, sweep: str, p_max: float | None) -> dict:
+    """R before the move and at the end (means over the last ``span`` s of each), the runs whose R
+    rose towards 0.67, S_2min before and after, P/P_max18, and the series."""
+    s = _run_series(series, sweep, sub)
+    move = float(sub.interface_move_time.iloc[0])
+    end = float(sub.duration_min.iloc[0]) * 60.0
+    span = min(600.0, move, end - move)
+    pre, post, s2_pre, s2_post, rate = [], [], [], [], []
+    for x in s:
+        tt = x.t.to_numpy(float)
+        p_at = [float(x.objects_collected[tt <= a + 1e-6].iloc[-1]) for a in (move - span, move, move + span)]
+        rate.append((p_at[1] - p_at[0], p_at[2] - p_at[1]))
+        pre.append(x.allocation_ratio[(tt >= move - span) & (tt < move)].mean())
+        post.append(x.allocation_ratio[tt >= end - span].mean())
+        s2_pre.append(_windows(x, 0.0, move))
+        s2_post.append(_windows(x, move, end))
+    pre, post = np.array(pre), np.array(post)
+    towards = (post > pre) & (np.abs(post - 0.67) < np.abs(pre - 0.67))
+    return {
+        "series": s,
+        "move": move,
+        "span": span,
+        "pre": pre,
+        "post": post,
+        "share": float(np.mean(towards)) if len(towards) else 0.0,
+        "n": len(towards),
+        "s2_pre": np.concatenate(s2_pre) if s2_pre else np.array([]),
+        "s2_post": np.concatenate(s2_post) if s2_post else np.array([]),
+        "p_rel": sub.objects_collected.to_numpy(float) / p_max if p_max else np.full(len(sub), np.nan),
+        "rate": np.array(rate).reshape(-1, 2),
+        "sub": sub,
+    }
+
+
+def _section_fig13(t: pd.DataFrame, series: pd.DataFrame, figures: Path, p_max: float | None) -> tuple[list[str], dict]:
+    sub = t[t.sweep == "fig13"]
+    lines = ["## Fig. 13: adaptivity (the interface moves at 30 min, symmetric → asymmetric)", ""]
+    if sub.empty:
+        return lines + ["(not run: `swarm-mj sweep runs/brutschy2012/fig13.toml`)", ""], {}
+    st = _fig13_stats(sub, series, "fig13", p_max)
+    fold = t[t.sweep == "fig13_fold"]
+    sf = _fig13_stats(fold, series, "fig13_fold", p_max) if len(fold) else None
+    span = st["span"] / 60
+    lines += [f"{_runs_note(sub)}: the method as everywhere else (`fold_switch_wait = false`)."]
+    if sf:
+        lines += [
+            "",
+            f"{_runs_note(fold)}: the same with `fold_switch_wait = true` (a wait that ends in a switch updates "
+            "d^ of the subtask left), a check of that reading.",
+        ]
+    lines += [
+        "",
+        f"R is averaged over the last {span:g} min before the move and the last {span:g} min of the run; "
+        "S_2min pools the 2-min windows of all runs.",
+        "",
+        "| | ours (25/50/75 %) |" + (" fold_switch_wait = true |" if sf else "") + " paper |",
+        "|---|---|" + ("---|" if sf else "") + "---|",
+    ]
+    pm = "–" if p_max is None else f"{p_max:.1f}"
+    rows = [
+        (f"R before the move (mean of the last {span:g} min)", lambda x: q(x["pre"]), "0.5 (R_opt)"),
+        (f"R at the end (mean of the last {span:g} min)", lambda x: q(x["post"]), "0.67 (R_opt)"),
+        ("runs whose R rose towards 0.67", lambda x: f"{x['share']:.0%} of {x['n']}", '("quickly adapts")'),
+        (
+            "MAE before / after the move",
+            lambda x: f"{q(x['sub'].mae_before, fmt='{:.3f}')} / {q(x['sub'].mae_after, fmt='{:.3f}')}",
+            "–",
+        ),
+        (
+            "S_2min before / after the move",
+            lambda x: f"{q(x['s2_pre'], fmt='{:.0f}')} / {q(x['s2_post'], fmt='{:.0f}')}",
+            "(box plots)",
+        ),
+        (
+            f"objects collected in the {span:g} min before / after the move",
+            lambda x: f"{q(x['rate'][:, 0], fmt='{:.0f}')} / {q(x['rate'][:, 1], fmt='{:.0f}')}",
+            "–",
+        ),
+        (
+            f"P/P_max18 at 60 min (our P_max18 = {pm})",
+            lambda x: q(x["p_rel"]),
+            "/".join(f"{v:.2f}" for v in PAPER["fig13_p_rel"]),
+        ),
+    ]
+    for label, f, paper in rows:
+        lines.append(f"| {label} | {f(st)} |" + (f" {f(sf)} |" if sf else "") + f" {paper} |")
+    lines.append("")
+    fig, axes = plt.subplots(1, 3, figsize=(14, 3.5))
+    for i, (x, label) in enumerate(((st, "fold_switch_wait = false"), (sf, "fold_switch_wait = true"))):
+        if x and x["series"]:
+            plots.quantile_band(
+                axes[0],
+                x["series"],
+                "objects_collected",
+                label=label,
+                colour=f"C{i}",
+                scale=1 / p_max if p_max else 1.0,
+            )
+            plots.quantile_band(axes[1], x["series"], "allocation_ratio", label=label, colour=f"C{i}")
+    for ax in axes[:2]:
+        ax.axvline(st["move"] / 60, ls=":", color="0.3")
+        ax.legend(fontsize=7)
+    axes[0].set_ylabel("P / P_max18" if p_max else "P")
+    axes[1].set_ylabel("R = N_s / N")
     axes[1].axhline(0.5, ls=":", color="0.5")
-    axes[1].axhline(r_opt, ls=":", color="0.3")
+    axes[1].axhline(0.67, ls=":", color="0.3")
+    data = [(lab, b) for lab, b in (("before", st["s2_pre"]), ("after", st["s2_post"])) if len(b)]
+    if data:
+        axes[2].boxplot([b for _, b in data], tick_labels=[lab for lab, _ in data])
+    axes[2].set_ylabel("S_2min (fold_switch_wait = false)")
     plots.save(fig, figures / "fig13_adaptivity.png")
-    before, after = table.allocation_ratio_before_move, table.allocation_ratio_final
-    moved = np.mean(after > before)
-    p_rel = table.objects_collected / p_max if p_max else table.objects_collected * np.nan
-    return [
-        "## Fig. 13: adaptivity (the interface moves at 30 min)",
-        "",
-        f"R just before the move {q(before)}, at 60 min {q(after)}; R rose in {moved:.0%} of {len(table)} runs "
-        f"(new arena ratio 0.67). MAE before / after: {q(table.mae_before, fmt='{:.3f}')} / "
-        f"{q(table.mae_after, fmt='{:.3f}')}. P/P_max18 {q(p_rel)} (paper {PAPER['fig13_p_rel']}).",
+    lines += ["Figure `fig13_adaptivity.png`: P/P_max18 and R (median, 1–99 %), S_2min before and after.", ""]
+    p_rel = st["p_rel"]
+    med_p = float(np.median(p_rel)) if np.all(np.isfinite(p_rel)) and len(p_rel) else np.nan
+    checks = [st["share"] >= 0.8, bool(np.isfinite(med_p) and abs(med_p - 0.93) <= 0.05)]
+    status = {
+        "fig13": (
+            "Fig. 13: adaptivity",
+            "R → 0.67 after the move; P/P_max18 0.90/0.93/0.95",
+            f"R rose towards 0.67 in {st['share']:.0%} of runs (end R {q(st['post'])}); P/P_max18 {q(p_rel)}",
+            _runs_note(sub),
+            _verdict(sum(checks), 2),
+            f"R rises towards 0.67 in ≥ 80 % of runs (mean of the last {span:g} min after against before the "
+            "move) and median P/P_max18 within 0.05 of 0.93",
+        )
+    }
+    before, after = np.median(st["rate"][:, 0]), np.median(st["rate"][:, 1])
+    fixed = t[(t.sweep == "table1") & (t.arena == "asymmetric") & (t.n_store == N // 2)]
+    per_span = fixed.objects_collected.median() * span / 60 if len(fixed) else np.nan
+    fixed_text = (
+        f"; a fixed allocation at R = 0.5 in the asymmetric arena collects {per_span:.0f} "
+        f"in {span:g} min (Table 1, median P of N_s = {N // 2} scaled), so the drop is more than the allocation's"
+        if len(fixed)
+        else ""
+    )
+    reason = (
+        f"R hardly follows the move (end R {q(st['post'])}), and the move costs work: the median run collects "
+        f"{after:.0f} objects in the {span:g} min after it against {before:.0f} in the {span:g} min before"
+        f"{fixed_text} (why is not investigated here: the interface's floor moves under robots that are on their "
+        "way to it or waiting in it). Likely reason for the allocation: Eqs. 3-5 as "
+        "printed, which we implement, make the group with the higher average delay *less* ready to switch "
+        "(r = d^_ij² / d^_ji grows with the robot's own d^_ij, so θ = (d / r − m) / k falls), whereas the "
+        'paper\'s text says r makes those robots "switch already at small interface delays". After the move '
+        "the harvesters wait longer, so their d^_h and r grow and they seldom switch (S_2min after the move "
+        "above), and the storers, who find harvesters waiting, seldom wait long enough to switch either"
+    )
+    if sf:
+        reason += (
+            f"; with fold_switch_wait = true (`fig13_fold`) R rose towards 0.67 in {sf['share']:.0%} of "
+            f"{sf['n']} runs and the median run collected {np.median(sf['rate'][:, 1]):.0f} objects in the "
+            f"{span:g} min after the move, but R before the move was {q(sf['pre'])} instead of 0.5"
+        )
+    status["fig13"] = status["fig13"] + (reason,)
+    if sf:
+        status["fig13"] = (
+            status["fig13"][:2]
+            + (status["fig13"][2] + f"; with fold_switch_wait = true {sf['share']:.0%} (end R {q(sf['post'])})",)
+            + status["fig13"][3:]
+        )
+    return lines, status
+
+
+def _section_real_robots(t: pd.DataFrame, series: pd.DataFrame, figures: Path) -> tuple[list[str], dict]:
+    sub = t[t.sweep == "real_robots"]
+    lines = ["## Sect. 6: the real-robot set-up, simulated", ""]
+    if sub.empty:
+        return lines + ["(not run: `swarm-mj sweep runs/brutschy2012/real_robots_sweep.toml`)", ""], {}
+    row = sub.iloc[0]
+    n = int(row.N)
+    storers = int(round(row.allocation_ratio_final * n))
+    s = _run_series(series, "real_robots", sub.iloc[:1])
+    lines += [
+        f"{_runs_note(sub)}; {row.objects} objects, first role {row.first_role}, start in the {row.start_zone} area.",
         "",
     ]
-
-
-def _section_real_robots(table: pd.DataFrame) -> list[str]:
-    """Sect. 6: objects, final allocation and switches of the simulated real-robot run; real_robots sweep."""
-    row = table.iloc[0]
-    return [
-        "## Sect. 6: the real-robot set-up, simulated",
-        "",
-        f"4 s-bots, 90 min: {row.objects_collected:.0f} objects, final allocation "
-        f"{row.allocation_ratio_final * 4:.0f} storers / {4 - row.allocation_ratio_final * 4:.0f} harvesters, "
-        f"{row.switches_total:.0f} switches. Paper: {PAPER['real']}.",
+    held, all_store, s2_text, share_text, whole_22, p_thirds = storers, "–", "–", "", np.nan, ""
+    if s:
+        x = s[0]
+        end = float(x.t.iloc[-1])
+        full = x[x.allocation_ratio >= 1.0]
+        all_store = f"first at {full.t.iloc[0] / 60:.1f} min" if len(full) else "never"
+        w = _windows(x)
+        third = max(len(w) // 3, 1)
+        s2_text = (
+            f"{w[:third].sum():.0f} in the first {third * WINDOW / 60:g} min, {w[-third:].sum():.0f} in the last "
+            f"{third * WINDOW / 60:g} min"
+        )
+        ns = np.rint(x.allocation_ratio.to_numpy(float) * n).astype(int)
+        late = x.t.to_numpy(float) >= end - end / 3
+        whole, last = np.bincount(ns, minlength=n + 1) / len(ns), np.bincount(ns[late], minlength=n + 1) / late.sum()
+        held = int(np.argmax(last))
+        lines += [
+            "Share of the samples at each allocation (storers / harvesters):",
+            "",
+            "| storers | " + " | ".join(f"{k} / {n - k}" for k in range(n + 1)) + " |",
+            "|---|" + "---|" * (n + 1),
+            "| whole run | " + " | ".join(f"{v:.0%}" for v in whole) + " |",
+            f"| last {end / 3 / 60:g} min | " + " | ".join(f"{v:.0%}" for v in last) + " |",
+            "",
+        ]
+        share_text = f"; held longest over the last {end / 3 / 60:g} min: {held} / {n - held}"
+        p_at = [float(x.objects_collected[x.t <= end * f + 1e-6].iloc[-1]) for f in (1 / 3, 2 / 3, 1.0)]
+        p_thirds = f"{p_at[0]:.0f} / {p_at[1] - p_at[0]:.0f} / {p_at[2] - p_at[1]:.0f}"
+        whole_22 = whole[n // 2] if n % 2 == 0 else np.nan
+        lines += [
+            f"Objects collected in each third of the run: {p_thirds}.",
+            "",
+        ]
+        fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))
+        axes[0].plot(x.t / 60, x.objects_collected)
+        axes[0].set_ylabel("P")
+        axes[1].step(x.t / 60, ns, where="post")
+        axes[1].set_ylabel("N_s (storers)")
+        for ax in axes:
+            ax.set_xlabel("time (min)")
+        plots.save(fig, figures / "real_robots.png")
+    lines += [
+        f"{n} s-bots, {row.duration_min:g} min: {row.objects_collected:.0f} objects (paper: 40); at the end "
+        f"{storers} storers / {n - storers} harvesters{share_text} (paper: 2 / 2 at the end); "
+        f"{row.switches_total:.0f} switches ({s2_text}); the whole swarm storing: {all_store} (paper: Fig. 14d, "
+        "the whole swarm switched to the store subtask, then back to 2 / 2). Figure `real_robots.png`: P and the "
+        "number of storers over time.",
         "",
     ]
+    obj_ok = PAPER["real_objects"] / 2 <= row.objects_collected <= PAPER["real_objects"] * 2
+    checks = [held == 2 and n == 4, obj_ok]
+    status = {
+        "real": (
+            "Sect. 6: real-robot set-up",
+            PAPER["real"],
+            f"{storers} storers / {n - storers} harvesters at the end{share_text}; {row.switches_total:.0f} "
+            f"switches; {row.objects_collected:.0f} objects",
+            _runs_note(sub),
+            _verdict(sum(checks), 2),
+            "the allocation held longest over the last third of the run is 2 + 2, and objects within a factor 2 of 40",
+            (
+                'objects: the real s-bots were slow ("due to the low wheel-speed") and ran 18 segments of 5 min '
+                "with recharges, ours cruise at the simulation's 0.09 m/s without stops, so P is not comparable. "
+                f"Allocation: a single run of 4 robots, where one robot is 0.25 of R; ours held 2 / 2 most of the "
+                f"run ({whole_22:.0%} of the samples) but {held} / {n - held} over the last third, while the objects "
+                "collected per third fell"
+                + ("" if not s else f" ({p_thirds})")
+                + "; whether the physical objects' hand-overs slow the late part is not investigated here"
+            ),
+        )
+    }
+    return lines, status
 
 
-def _section_fidelity_check(table: pd.DataFrame) -> list[str]:
-    """Median P, final R and MAE at full against fast fidelity, with the criteria; fidelity_check sweep."""
-    med = table.groupby("swarm.0.fidelity")[["objects_collected", "allocation_ratio_final", "mae"]].median()
-    runs = table.groupby("swarm.0.fidelity").size()
-    lines = [
-        "## Full against fast fidelity (the method, asymmetric arena)",
+def _section_fidelity(t: pd.DataFrame) -> tuple[list[str], dict]:
+    sub = t[t.sweep == "fidelity_check"]
+    lines = ["## Full against fast fidelity (the method, asymmetric arena)", ""]
+    if sub.empty:
+        return lines + ["(not run: `swarm-mj sweep runs/brutschy2012/fidelity_check.toml`)", ""], {}
+    med = sub.groupby("fidelity")[["objects_collected", "allocation_ratio_final", "mae"]].median()
+    runs = sub.groupby("fidelity").size()
+    lines += [
+        f"{_runs_note(sub, 'levels')}.",
         "",
         "| fidelity | P (median) | final R (median) | MAE (median) | runs |",
         "|---|---|---|---|---|",
@@ -317,44 +940,157 @@ def _section_fidelity_check(table: pd.DataFrame) -> list[str]:
         f"| {f} | {r.objects_collected:.1f} | {r.allocation_ratio_final:.2f} | {r.mae:.3f} | {runs[f]} |"
         for f, r in med.iterrows()
     ]
+    status = {}
     if {"full", "fast"} <= set(med.index):
         dp = abs(med.loc["full", "objects_collected"] / med.loc["fast", "objects_collected"] - 1)
         dr = abs(med.loc["full", "allocation_ratio_final"] - med.loc["fast", "allocation_ratio_final"])
+        lines += ["", f"Median P differs by {dp:.1%}, median final R by {dr:.3f}.", ""]
+        status["fidelity"] = (
+            "fidelity check (ours)",
+            "–",
+            f"median P {dp:.1%} apart, final R {dr:.3f}",
+            _runs_note(sub, "levels"),
+            _verdict(int(dp <= 0.1) + int(dr <= 0.05), 2),
+            "median P within 10 %, median final R within 0.05",
+        )
+    return lines, status
+
+
+#: the likely reasons, shown where a row is not reproduced and its section gives none
+REASONS = {
+    "fig9": "our transfer costs (the storers' camera search of the interface, the 2 s transfer, the interface "
+    "delay) differ from the paper's, and they set where a single group stops winning; few seeds per point",
+    "fig10": "few seeds per cell and a corner of the grid",
+    "fig11_m0": "see the S_2min and P/P_max18 columns of the Fig. 11 section",
+    "fig11_m8": "our P_max18 and R_opt come from few Table 1 seeds, which moves P/P_max18 and the MAE against our "
+    "R_opt; the MAE against the paper's 0.67 is in the Fig. 11 table too",
+    "fig11_m50": "the robots start as storers (R = 1) waiting in the interface with no harvester to meet, so their "
+    "waits grow until even m = 50 switches them, and the swarm reaches a mixed allocation early (the R at 5 / 10 "
+    "min column), after which m = 50 hardly switches; the paper does not say how its robots' first roles were "
+    "drawn, and a start that does not force waiting (first_role = random) would show m = 50's slow adaptation",
+    "fig12": "few seeds per N, and P / N rather than P / (N P_maxN)",
+}
+STATUS_ORDER = [
+    ("t1_asymmetric_r", "Table 1, asymmetric: R_opt"),
+    ("t1_asymmetric_p", "Table 1, asymmetric: P_max18"),
+    ("t1_symmetric_r", "Table 1, symmetric: R_opt"),
+    ("t1_symmetric_p", "Table 1, symmetric: P_max18"),
+    ("fig8", "Fig. 8"),
+    ("fig9", "Fig. 9: crossover"),
+    ("fig10", "Fig. 10: m × k"),
+    ("fig11_m0", "Fig. 11, m = 0"),
+    ("fig11_m8", "Fig. 11, m = 8"),
+    ("fig11_m50", "Fig. 11, m = 50"),
+    ("fig12", "Fig. 12: swarm size"),
+    ("fig13", "Fig. 13: adaptivity"),
+    ("real", "Sect. 6: real-robot set-up"),
+    ("fidelity", "fidelity check (ours)"),
+]
+
+
+def _made(study: Path, t: pd.DataFrame) -> list[str]:
+    """The commands behind the tables, one per sweep, and the run times."""
+    files = _sweep_files(study)
+    lines = [
+        "## How these numbers were made",
+        "",
+        "The sweep files hold the paper's designs (100 seeds, the full grids); the runs behind this report are "
+        "reduced. From the tables, the commands that made them (`OUT` any folder), then "
+        f"`swarm-mj report runs/{study.name} --from OUT/...`:",
+        "",
+        "```bash",
+    ]
+    for name in sorted(t.sweep.unique()):
+        lines.append(_command(study, name, t[t.sweep == name], files))
+    lines += ["```", ""]
+    failed = t[t.status != "ok"]
+    if len(failed):
         lines += [
+            "Runs that failed (not in the results): "
+            + "; ".join(f"`{r.sweep}` {r.run_id}: {r.error}" for r in failed.itertuples())
+            + ".",
             "",
-            f"Median P differs by {dp:.1%} (criterion 10 %: {'met' if dp <= 0.1 else 'NOT met'}), "
-            f"median final R by {dr:.3f} (criterion 0.05: {'met' if dr <= 0.05 else 'NOT met'}).",
+        ]
+    t = t[t.status == "ok"]
+    if len(t):
+        wall = t.groupby(["sweep", "fidelity", "N"]).wall_seconds.median()
+        lines += [
+            "Median wall time per run (one worker, on a 2-core machine shared with other jobs): "
+            + "; ".join(f"{s} ({f}, N = {n}) {w:.0f} s" for (s, f, n), w in wall.items())
+            + ".",
             "",
         ]
     return lines
 
 
 def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
-    """Write ``study``/REPORT.md from the sweep outputs (any subset) and the figures into ``figures``."""
-    found = _load(outputs)
+    """Extract ``outputs`` into ``study``/results, then write ``study``/REPORT.md from the results."""
+    study, figures = Path(study), Path(figures)
     figures.mkdir(parents=True, exist_ok=True)
-    lines = _section_header(study, figures)
-    # The asymmetric arena's R_opt and P_max18, which Figs. 11 and 13 use: ours from Table 1 where it was run,
-    # else the arena ratio and none.
-    r_opt, p_max = ARENA_RATIO["asymmetric"], None
-    if "table1" in found:
-        t1 = table1(found["table1"][0])
-        lines += _section_table1(t1, figures)
-        r_opt, p_max = t1.get("asymmetric", {}).get("r_opt", r_opt), t1.get("asymmetric", {}).get("p_max")
-    if "fig9" in found:
-        lines += _section_fig9(found["fig9"][0], figures)
-    if "fig11" in found:
-        lines += _section_fig11(*found["fig11"][:2], figures, r_opt, p_max)
-    if "fig10" in found:
-        lines += _section_fig10(found["fig10"][0], figures)
-    if "fig12" in found:
-        lines += _section_fig12(found["fig12"][0], figures)
-    if "fig13" in found:
-        lines += _section_fig13(*found["fig13"][:2], figures, r_opt, p_max)
-    if "real_robots" in found:
-        lines += _section_real_robots(found["real_robots"][0])
-    if "fidelity_check" in found:
-        lines += _section_fidelity_check(found["fidelity_check"][0])
-    path = study / "REPORT.md"
-    path.write_text("\n".join(lines) + "\n")
-    return path
+    results = study / "results"
+    extract(study, [Path(o) for o in outputs], results)
+    everything, series = load_tables(results)
+    t = everything[everything.status == "ok"]
+    t1_lines, st_t1, t1 = _section_table1(t, figures)
+    # the asymmetric arena's R_opt and P_max18 for Figs. 11 and 13: ours from Table 1 where it was run
+    asym = t1.get("asymmetric", {})
+    r_opt, p_max = asym.get("r_opt", ARENA_RATIO["asymmetric"]), asym.get("p_max") or None
+    sections = [
+        (t1_lines, st_t1),
+        _section_fig9(t, figures),
+        _section_fig10(t, figures),
+        _section_fig11(t, series, figures, r_opt, p_max),
+        _section_fig12(t, figures),
+        _section_fig13(t, series, figures, p_max),
+        _section_real_robots(t, series, figures),
+        _section_fidelity(t),
+    ]
+    status = {k: v for _, st in sections for k, v in st.items()}
+    lines = [
+        "# Brutschy et al. 2012 in swarm_mj: reproduction report",
+        "",
+        f"Generated by `swarm-mj report runs/{study.name} [--from OUT/...]` from the tables in "
+        f"`runs/{study.name}/results/` (`runs.csv.gz`: a row per run, its condition and final metrics; "
+        "`series.csv.gz`: P, R and the switches at every sample of the Fig. 11, Fig. 13 and real-robot runs). "
+        "Figures go to the `--figures` folder, named below. Quantiles are written 25/50/75 % (1/25/50/75/99 % "
+        "where the paper does).",
+        "",
+        "## Status",
+        "",
+        "Each row: the paper's value, ours, the runs behind it, and the verdict with its criterion "
+        "(*reproduced*: every check of the criterion holds; *partly*: some do; *not reproduced*: none; "
+        "*not run*: no runs in the tables). The paper used 100 runs per condition; **ours are fewer** (the runs "
+        "column), so a verdict is only as strong as those runs.",
+        "",
+        "| result | paper | ours | runs | verdict | criterion |",
+        "|---|---|---|---|---|---|",
+    ]
+    for key, label in STATUS_ORDER:
+        if key in status:
+            name, paper, ours, runs, verdict, crit = status[key][:6]
+            lines.append(f"| {name} | {paper} | {ours} | {runs} | {verdict} | {crit} |")
+        else:
+            lines.append(f"| {label} | – | – | – | not run | – |")
+    lines.append("")
+    failing = [(k, status[k]) for k, _ in STATUS_ORDER if k in status and status[k][4] != "*reproduced*"]
+    caveats = [(k, v) for k, v in ((k, status.get(k)) for k, _ in STATUS_ORDER) if v and len(v) > 7 and v[7]]
+    if caveats:
+        lines += ["Reproduced by the letter of the criterion, with a caveat:", ""]
+        lines += [f"- **{v[0]}**: {v[7]}." for _, v in caveats]
+        lines.append("")
+    if failing:
+        lines += ["Where a criterion is not met, the likely reason:", ""]
+        lines += [
+            f"- **{v[0]}** ({v[4]}): {v[6] if len(v) > 6 and v[6] else REASONS.get(k, 'see its section')}."
+            for k, v in failing
+        ]
+        lines.append("")
+    lines += _made(study, everything)
+    notes = study / "REPORT_NOTES.md"
+    if notes.exists():
+        lines += notes.read_text().rstrip("\n").splitlines() + [""]
+    for section, _ in sections:
+        lines += section
+    out = study / "REPORT.md"
+    out.write_text("\n".join(lines).rstrip("\n") + "\n")
+    return out

@@ -1,0 +1,112 @@
+"""The Brutschy 2012 report's result tables: regeneration from the committed tables, byte for
+byte; extraction of sweep outputs (an output given again replaces its sweep's rows); S_2min and
+the Fig. 9 crossover by hand."""
+
+from __future__ import annotations
+
+import importlib
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from conftest import cli
+
+b12 = importlib.import_module("swarm_mj.reports.brutschy2012")  # the package's name is the report function
+
+STUDY = Path(__file__).resolve().parent.parent / "runs" / "brutschy2012"
+
+
+def test_brutschy_report_regenerates_from_the_committed_tables(tmp_path):
+    """runs/brutschy2012/REPORT.md is what `swarm-mj report runs/brutschy2012` writes from the
+    tables committed beside it, byte for byte."""
+    assert (STUDY / "results" / "runs.csv.gz").exists()
+    study = tmp_path / "brutschy2012"
+    shutil.copytree(STUDY, study)
+    assert cli("report", study, "--figures", tmp_path / "figures") == 0
+    assert (study / "REPORT.md").read_bytes() == (STUDY / "REPORT.md").read_bytes()
+    assert (tmp_path / "figures" / "fig13_adaptivity.png").stat().st_size > 1000
+    size = sum(p.stat().st_size for p in (STUDY / "results").iterdir())
+    assert size < 5_000_000  # a few MB at most
+
+
+def _fake_output(out: Path, seeds: list[int], ms: list[float], p: float) -> Path:
+    """A finished fig11 sweep output without simulating: P = p + seed, R = 0.5 then 0.75, one
+    switch every minute."""
+    (out / "series").mkdir(parents=True)
+    points = [{"swarm.0.params.m": m} for m in ms]
+    sweep = {"name": "fig11", "base": "asymmetric.toml", "keys": ["swarm.0.params.m"], "points": points}
+    (out / "sweep.json").write_text(json.dumps({**sweep, "seeds": seeds, "metrics": ["objects_collected"]}))
+    rows = []
+    t = np.arange(0.0, 3600.0 + 1e-9, 5.0)
+    for i, m in enumerate(ms):
+        for s in seeds:
+            rid = f"p{i:04d}-s{s:04d}"
+            rows.append(
+                {
+                    "run_id": rid,
+                    "point": i,
+                    "seed": s,
+                    "swarm.0.params.m": m,
+                    "objects_collected": p + s,
+                    "allocation_ratio_final": 0.75,
+                    "mae": 0.1,
+                    "switches_total": 60.0,
+                    "wall_seconds": 1.0,
+                    "status": "ok",
+                    "error": "",
+                }
+            )
+            pd.DataFrame(
+                {
+                    "t": t,
+                    "objects_collected": t / 10.0,
+                    "allocation_ratio": np.where(t < 1800, 0.5, 0.75),
+                    "switches": np.floor(t / 60.0),
+                }
+            ).to_parquet(out / "series" / f"{rid}.parquet")
+    pd.DataFrame(rows).to_parquet(out / "runs.parquet")
+    return out
+
+
+def test_extract_replaces_a_sweeps_rows_and_keeps_the_others(tmp_path):
+    study = tmp_path / "brutschy2012"
+    shutil.copytree(STUDY, study)
+    shutil.rmtree(study / "results", ignore_errors=True)
+    first = _fake_output(tmp_path / "a", [1, 2, 3], [0.0, 8.0], 100.0)
+    assert cli("report", study, "--from", first, "--figures", tmp_path / "f") == 0
+    runs, series = b12.load_tables(study / "results")
+    assert len(runs) == 6 and set(runs.m) == {0.0, 8.0} and set(runs.sweep) == {"fig11"}
+    assert len(series) == 6 * 721
+    # the conditions come from the base file: the asymmetric arena, 18 s-bots, k = 1
+    assert set(runs.arena) == {"asymmetric"} and set(runs.N) == {18} and set(runs.k) == {1.0}
+    second = _fake_output(tmp_path / "b", [1, 2], [8.0], 200.0)
+    assert cli("report", study, "--from", second, "--figures", tmp_path / "f") == 0
+    runs, series = b12.load_tables(study / "results")
+    assert len(runs) == 2 and list(runs.objects_collected) == [201.0, 202.0]
+    assert len(series) == 2 * 721
+    text = (study / "REPORT.md").read_text()
+    assert "| Fig. 11, m = 8 |" in text and "| Table 1, asymmetric: R_opt | – | – | – | not run | – |" in text
+    assert "swarm-mj sweep runs/brutschy2012/fig11.toml --out OUT/fig11 --repetitions 2 --grid " in text
+    # a regeneration from the tables alone writes the same report
+    before = (study / "REPORT.md").read_bytes()
+    assert cli("report", study, "--figures", tmp_path / "f") == 0
+    assert (study / "REPORT.md").read_bytes() == before
+
+
+def test_switches_per_two_minute_window_by_hand():
+    t = np.arange(0.0, 600.0 + 1e-9, 5.0)
+    # switches at 10 s, 130 s and 135 s, then none: cumulative counts sampled every 5 s
+    switches = (t >= 10).astype(float) + (t >= 130) + (t >= 135)
+    s = pd.DataFrame({"t": t, "switches": switches})
+    assert list(b12._windows(s)) == [1.0, 2.0, 0.0, 0.0, 0.0]
+    assert list(b12._windows(s, 120.0, 360.0)) == [2.0, 0.0]
+
+
+def test_crossover_interpolates_between_grid_points():
+    med = pd.DataFrame(
+        {"interface_delay": [370.0, 370.0, 370.0], "single_group": [500.0, 400.0, 300.0]}, index=[10.0, 20.0, 30.0]
+    )
+    assert b12.crossover(med) == 23.0
+    assert b12.crossover(med.assign(single_group=[300.0, 300.0, 300.0])) is None
