@@ -24,6 +24,7 @@ ROBOTS: dict[str, str] = {"sbot": "sbot", "footbot": "footbot"}
 #: Grippable object models: name -> model folder under models/.
 OBJECTS: dict[str, str] = {"footbot_object": "footbot_object", "sbot_object": "sbot_object"}
 
+
 def models_dir() -> Path:
     """The folder holding the MJCF models (``models/`` of the source tree)."""
     return Path(str(resources.files("swarm_mj.models")))
