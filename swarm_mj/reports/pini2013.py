@@ -58,6 +58,9 @@ PAPER = {
     "fig8_9": "the selected L shifts lower with larger N; at 0.5 sigma_bar higher than at sigma_bar",
     "fig10_11": "cost-based performs well in both environments; the larger one gets lower L",
     "fig12": "D = 6 m: cost-based close to or below random_init",
+    "fig13": "fixed 2.0 best before the change, never partition after it; at N = 10 eps = 0.3 beats eps = 0 "
+    "after it; eps = 0.6 always below eps = 0.3",
+    "long": "(ours) with time to learn, cost-based approaches the best fixed L",
     "fig14": "after the perception change eps = 0.3 and 0.6 move their peak to longer L (2.0 -> 3.5 m), eps = 0 not",
 }
 
@@ -107,6 +110,7 @@ def extract(study: Path, outputs: list[Path], results: Path) -> None:
     runs_path, sel_path = results / "runs.csv.gz", results / "selections.csv.gz"
     runs = pd.read_csv(runs_path) if runs_path.exists() else pd.DataFrame(columns=RUN_COLUMNS)
     sels = pd.read_csv(sel_path) if sel_path.exists() else pd.DataFrame()
+    identity = ["sweep", "case", "N", "sigma", "arena", "D", "duration_h", "fidelity", "seed"]
     for out in outputs:
         sweep = json.loads((Path(out) / "sweep.json").read_text())
         table, _ = load_results(Path(out))
@@ -120,13 +124,21 @@ def extract(study: Path, outputs: list[Path], results: Path) -> None:
                     q, key = col.removeprefix("selected_q").split("_", 1)
                     length = math.inf if key == "np" else int(key) / 100.0
                     sel_rows.append({**cond, "quarter": int(q), "L_sel": length, "count": int(row[col])})
-        runs = pd.concat([runs[runs.sweep != sweep["name"]], pd.DataFrame(rows, columns=RUN_COLUMNS)])
-        if len(sels):
-            sels = sels[sels.sweep != sweep["name"]]
-        sels = pd.concat([sels, pd.DataFrame(sel_rows)])
+        new = pd.DataFrame(rows, columns=RUN_COLUMNS)
+        # the same run given again (same sweep, condition and seed) replaces the old row
+        runs = pd.concat([_without(runs, new, identity), new])
+        sels = pd.concat([_without(sels, new, identity), pd.DataFrame(sel_rows)])
     order = ["sweep", "case", "N", "sigma", "arena", "D", "fidelity", "seed"]
     runs.sort_values(order).to_csv(runs_path, index=False, float_format="%.6g")
     sels.sort_values(order + ["quarter", "L_sel"]).to_csv(sel_path, index=False, float_format="%.6g")
+
+
+def _without(table: pd.DataFrame, new: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
+    """The rows of ``table`` whose ``keys`` match no row of ``new``."""
+    if table.empty or new.empty:
+        return table
+    ids = pd.MultiIndex.from_frame(new[keys].astype(str))
+    return table[~pd.MultiIndex.from_frame(table[keys].astype(str)).isin(ids)]
 
 
 # --- helpers ----------------------------------------------------------------------------------------
@@ -212,6 +224,8 @@ def _section_basic(t: pd.DataFrame, s: pd.DataFrame, figures: Path) -> tuple[lis
     basic = t[t.sweep == "pini2013_basic"]
     if basic.empty:
         return lines + ["(not run: `swarm-mj sweep runs/pini2013/fig7.toml`)", ""], status
+    with_fixed = basic.groupby(["N", "sigma"]).case.transform(lambda c: c.str.startswith("fixed").any())
+    basic = basic[with_fixed]  # the conditions with the references (the cost-based-only ones: Figs. 8-9)
     lines += [f"`fig7.toml`, {_runs_note(basic)}. Median objects delivered per condition:", ""]
     cases = [c for c in basic.case.unique()]
     fixed = sorted(c for c in cases if c.startswith("fixed"))
@@ -220,11 +234,13 @@ def _section_basic(t: pd.DataFrame, s: pd.DataFrame, figures: Path) -> tuple[lis
     conds = sorted({(n, sg) for n, sg, _ in med.index})
     lines += ["| N | sigma | " + " | ".join(order) + " | best fixed L |", "|---|---|" + "---|" * (len(order) + 1)]
     best_L: dict[tuple, float] = {}
+    best_case: dict[tuple, str] = {}
     for n, sg in conds:
         vals = [med.get((n, sg, c), float("nan")) for c in order]
-        fixed_vals = {float(c.split()[1]): med.get((n, sg, c), float("nan")) for c in fixed}
+        fixed_vals = {c: med.get((n, sg, c), float("nan")) for c in fixed}
         if fixed_vals and np.any(np.isfinite(list(fixed_vals.values()))):
-            best_L[(n, sg)] = max(fixed_vals, key=lambda k: -np.inf if np.isnan(fixed_vals[k]) else fixed_vals[k])
+            best_case[(n, sg)] = max(fixed_vals, key=lambda k: -np.inf if np.isnan(fixed_vals[k]) else fixed_vals[k])
+            best_L[(n, sg)] = float(best_case[(n, sg)].split()[1])
         shown = " | ".join("" if np.isnan(v) else f"{v:.0f}" for v in vals)
         lines.append(f"| {n} | {_sigma_label(sg)} | {shown} | {best_L.get((n, sg), float('nan')):g} |")
     lines.append("")
@@ -233,7 +249,7 @@ def _section_basic(t: pd.DataFrame, s: pd.DataFrame, figures: Path) -> tuple[lis
     fig, axes = plt.subplots(len(sigmas), 1, figsize=(7, 3 * len(sigmas)), squeeze=False)
     for ax, sg in zip(axes[:, 0], sigmas, strict=True):
         sub = basic[basic.sigma == sg]
-        best = {n: f"fixed {best_L[(n, sg)]:g}" for n in sub.N.unique() if (n, sg) in best_L}
+        best = {n: best_case[(n, sg)] for n in sub.N.unique() if (n, sg) in best_case}
         sub = sub.assign(case=[("best fixed" if best.get(n) == c else c) for n, c in zip(sub.N, sub.case, strict=True)])
         _boxes(
             ax, sub, "N", ["best fixed", "never partition", "random init", "cost-based"], f"sigma = {_sigma_label(sg)}"
@@ -276,7 +292,7 @@ def _section_basic(t: pd.DataFrame, s: pd.DataFrame, figures: Path) -> tuple[lis
         if np.isnan(cb) or (n, sg) not in best_L:
             continue
         total += 1
-        within += cb >= 0.9 * med[(n, sg, f"fixed {best_L[(n, sg)]:g}")]
+        within += cb >= 0.9 * med[(n, sg, best_case[(n, sg)])]
         ahead += cb > med.get((n, sg, "random init"), np.inf)
     detail = (
         f"cost-based within 10 % of the best fixed L in {within} of {total} conditions, ahead of random_init in {ahead}"
@@ -291,7 +307,7 @@ def _section_basic(t: pd.DataFrame, s: pd.DataFrame, figures: Path) -> tuple[lis
         "",
     ]
     # Figs. 8-9: the cost-based selections
-    cost = s[(s.sweep.isin(["pini2013_basic", "pini2013_basic_cost"])) & (s.algorithm == "cost_based")]
+    cost = s[(s.sweep == "pini2013_basic") & (s.algorithm == "cost_based")]
     cost = cost.drop_duplicates(["sweep", "N", "sigma", "seed", "quarter", "L_sel"])
     fig_lines, held, total = [], 0, 0
     mean_q4: dict[tuple, float] = {}
@@ -434,7 +450,8 @@ def _section_environment(t: pd.DataFrame, s: pd.DataFrame, figures: Path) -> tup
         f"cost-based within 10 % of the best reference in {held} of {total} conditions; "
         f"the huge arena's mean L lower than the small one's for {sum(lower)} of {len(lower)} N"
     )
-    status["fig10_11"] = _verdict(int(held > total / 2) + int(sum(lower) > len(lower) / 2), 2, detail)
+    parts = ([held > total / 2] if total else []) + ([sum(lower) > len(lower) / 2] if lower else [])
+    status["fig10_11"] = _verdict(sum(parts), len(parts), detail)
     lines += [f"{PAPER['fig10_11']}: {detail}.", ""]
     return lines, status
 
@@ -479,6 +496,38 @@ def _section_exploration(t: pd.DataFrame, s: pd.DataFrame, figures: Path) -> tup
             f"{g.objects_delivered_second_half.median():.0f} |"
         )
     lines.append("")
+    first = sub.groupby(["N", "case"]).objects_delivered_first_half.median()
+    second = sub.groupby(["N", "case"]).objects_delivered_second_half.median()
+    checks = []
+    for n in sorted(sub.N.unique()):
+        f, sc = first[n], second[n]
+        if "fixed 2.0" in f.index:
+            checks.append((f"N = {n}: fixed 2.0 best of the references in the first half", f.idxmax() == "fixed 2.0"))
+        if {"never partition", "fixed 2.0"} <= set(sc.index):
+            checks.append(
+                (
+                    f"N = {n}: never partition ahead of fixed 2.0 in the second half",
+                    sc["never partition"] > sc["fixed 2.0"],
+                )
+            )
+        if {"cost-based eps 0", "cost-based eps 0.3"} <= set(sc.index) and n == 10:
+            checks.append(
+                (
+                    f"N = {n}: eps = 0.3 ahead of eps = 0 in the second half",
+                    sc["cost-based eps 0.3"] > sc["cost-based eps 0"],
+                )
+            )
+        if {"cost-based eps 0.3", "cost-based eps 0.6"} <= set(sc.index):
+            checks.append(
+                (
+                    f"N = {n}: eps = 0.6 below eps = 0.3 in both halves",
+                    bool(sc["cost-based eps 0.6"] < sc["cost-based eps 0.3"])
+                    and bool(f["cost-based eps 0.6"] < f["cost-based eps 0.3"]),
+                )
+            )
+    detail = "; ".join(f"{what}: {'yes' if ok else 'no'}" for what, ok in checks)
+    status["fig13"] = _verdict(sum(ok for _, ok in checks), len(checks), detail)
+    lines += [f"{PAPER['fig13']}: {status['fig13']}.", ""]
     ns = sorted(sub.N.unique())
     cases = sorted(sub.case.unique())
     fig, axes = plt.subplots(len(ns), 2, figsize=(10, 3 * len(ns)), squeeze=False)
@@ -520,6 +569,38 @@ def _section_exploration(t: pd.DataFrame, s: pd.DataFrame, figures: Path) -> tup
     return lines, status
 
 
+def _section_long(t: pd.DataFrame) -> tuple[list[str], dict[str, str]]:
+    sub = t[t.sweep == "pini2013_long"]
+    lines = ["## Longer runs: does the cost-based algorithm catch up? (ours)", ""]
+    if sub.empty:
+        return lines + ["(not run: `swarm-mj sweep runs/pini2013/fig7_long.toml`)", ""], {}
+    lines += [
+        f"`fig7_long.toml`: {_runs_note(sub)}. Objects delivered, median over seeds:",
+        "",
+        "| N | sigma | case | whole run | first half | second half | times lost |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    second = sub.groupby(["N", "sigma", "case"]).objects_delivered_second_half.median()
+    for (n, sg, case), g in sub.groupby(["N", "sigma", "case"]):
+        lines.append(
+            f"| {n} | {_sigma_label(sg)} | {case} | {g.objects_delivered.median():.0f} | "
+            f"{g.objects_delivered_first_half.median():.0f} | {g.objects_delivered_second_half.median():.0f} | "
+            f"{g.times_lost.median():.0f} |"
+        )
+    ratios = []
+    for (n, sg), g in second.groupby(level=[0, 1]):
+        cases = g.droplevel([0, 1])
+        fixed = cases[[c for c in cases.index if c.startswith("fixed")]]
+        if "cost-based" in cases.index and len(fixed):
+            ratios.append((n, sg, cases["cost-based"] / fixed.max()))
+    detail = ", ".join(
+        f"N = {n}, {_sigma_label(sg)}: {r:.2f} of the best fixed L in the second half" for n, sg, r in ratios
+    )
+    held = sum(r >= 0.9 for *_, r in ratios)
+    lines += ["", f"{PAPER['long']}: {detail}.", ""]
+    return lines, {"long": _verdict(held, len(ratios), detail + " (criterion >= 0.90)")}
+
+
 def _section_fidelity(t: pd.DataFrame) -> tuple[list[str], str]:
     sub = t[t.sweep == "pini2013_fidelity"]
     lines = ["## Fidelity check: full 3D against the fast level", ""]
@@ -559,8 +640,9 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
     env, st_env = _section_environment(t, s, figures)
     dist, st_dist = _section_distance(t, figures)
     expl, st_expl = _section_exploration(t, s, figures)
+    long, st_long = _section_long(t)
     fid, st_fid = _section_fidelity(t)
-    status = {**st_basic, **st_env, **st_dist, **st_expl}
+    status = {**st_basic, **st_env, **st_dist, **st_expl, **st_long}
     rows = [
         ("Fig. 7: best fixed L", "fig7_best_fixed"),
         ("Fig. 7: never partition", "fig7_never"),
@@ -568,7 +650,9 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
         ("Figs. 8-9: selected L", "fig8_9"),
         ("Figs. 10-11: environment size", "fig10_11"),
         ("Fig. 12: D = 6 m", "fig12"),
-        ("Fig. 14: exploration", "fig14"),
+        ("Fig. 13: exploration, objects", "fig13"),
+        ("Fig. 14: exploration, selected L", "fig14"),
+        ("longer runs (ours)", "long"),
     ]
     lines = [
         "# Pini et al. 2013: autonomous task partitioning by cost estimation: reproduction report",
@@ -591,7 +675,7 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
     for label, key in rows:
         lines.append(f"| {label} | {PAPER[key]} | {status.get(key, 'not run')} |")
     lines += [f"| fidelity check | (ours) | {st_fid} |", ""]
-    lines += basic + env + dist + expl + fid
+    lines += basic + long + env + dist + expl + fid
     lines += [
         "## Readings where the paper is silent or ambiguous",
         "",
