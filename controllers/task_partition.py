@@ -149,7 +149,8 @@ def travelled_index(distance: float, d_hat: float, delta: float) -> int:
 
 
 def partition_length(index: int, d_hat: float, delta: float = 0.5) -> float:
-    """The length (m) of entry ``index`` of a cost table: Δ i, or D̂ for L_np (index 0)."""
+    """The length (m) of entry ``index`` of a cost table: L_i = Δ i (Pini 2013, Eq. 2), or D̂ for
+    L_np (index 0; our reading of Eq. 4 for L_np: one subtask covers the task, D̂ / L = 1)."""
     return float(d_hat) if index == 0 else float(delta) * index
 
 
@@ -312,7 +313,9 @@ class TaskPartition(Controller):
 
     @property
     def d_hat(self) -> np.ndarray:
-        """(n,) D̂ of each robot, m."""
+        """(n,) D̂ of each robot, m: its estimate of the source-nest distance (Pini 2013,
+        Sect. 3.2.1), 0 at the start, raised at the nest when the estimated distance to the
+        pick-up point exceeds it."""
         return self.memory["d_hat"]
 
     def report(self) -> dict[str, np.ndarray]:

@@ -77,3 +77,19 @@ def test_control_period_not_multiple_of_physics_dt():
     data["run"].update(physics_dt=0.003, control_period=0.1)
     with pytest.raises(ConfigError, match=r"control_period = 0\.1 must be a whole multiple of run\.physics_dt"):
         validate(data)
+
+
+@pytest.mark.parametrize("count", [10**9, 5001])
+def test_a_swarm_too_large_for_memory_is_refused_naming_the_key(count):
+    """Counts beyond the schema's 5000 robots per swarm never reach the builder (no allocation)."""
+    with pytest.raises(ConfigError, match=r"swarm\.0\.count: .*less than or equal to 5000"):
+        validate(scenario(count=count, start_zone="arena", poses=None))
+
+
+def test_a_swarm_that_does_not_fit_its_start_zone_is_refused_before_any_physics(tmp_path):
+    from conftest import cli
+
+    path = tmp_path / "crowd.toml"
+    path.write_text('[arena]\nsize = [2.0, 2.0]\n[[swarm]]\nrobot = "footbot"\ncount = 5000\nstart_zone = "arena"\n')
+    assert cli("run", path, "--out", tmp_path / "out") == 2
+    assert not (tmp_path / "out").exists()
