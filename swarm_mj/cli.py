@@ -334,6 +334,13 @@ def cmd_report(args: argparse.Namespace) -> int:
                 f"swarm-mj report: {out} is not a finished sweep output (no sweep.json / runs.parquet)", file=sys.stderr
             )
             return EXIT_USAGE
+    if not args.outputs and not (args.study / "results").is_dir():
+        print(
+            f"swarm-mj report: {args.study} has no results/ tables yet; run its sweeps, then "
+            f"swarm-mj report {args.study} --from SWEEP_OUTPUT...",
+            file=sys.stderr,
+        )
+        return EXIT_USAGE
     figures = args.figures or (args.outputs[0].resolve().parent / "figures" if args.outputs else Path("figures"))
     path = REPORTS[name](args.study, list(args.outputs), figures)
     print(f"wrote {path}; figures in {figures}")

@@ -91,6 +91,7 @@ class World:
         #: (time, layout) each time the floor zones changed during the run (``set_layout``)
         self.layout_changes: list[tuple[float, ArenaLayout]] = []
         self.scenario.initialize_episode(self)
+        mujoco.mj_kinematics(m, d)  # body positions after the scenario's placements (renders at t = 0)
         for g in self.groups:  # odometry starts where the robots stand now
             g.actuators.odometry_origin = self.group_poses(g)
 

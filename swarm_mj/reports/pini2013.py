@@ -133,6 +133,12 @@ def extract(study: Path, outputs: list[Path], results: Path) -> None:
     sels.sort_values(order + ["quarter", "L_sel"]).to_csv(sel_path, index=False, float_format="%.6g")
 
 
+def _not_run(sweep_file: str) -> str:
+    """What a section says when its sweep has no runs in the tables."""
+    sweep = f"swarm-mj sweep runs/pini2013/{sweep_file} --out OUT"
+    return f"(not run: `{sweep}`, then `swarm-mj report runs/pini2013 --from OUT`)"
+
+
 def _without(table: pd.DataFrame, new: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
     """The rows of ``table`` whose ``keys`` match no row of ``new``."""
     if table.empty or new.empty:
@@ -223,7 +229,7 @@ def _section_basic(t: pd.DataFrame, s: pd.DataFrame, figures: Path) -> tuple[lis
     status: dict[str, str] = {}
     basic = t[t.sweep == "pini2013_basic"]
     if basic.empty:
-        return lines + ["(not run: `swarm-mj sweep runs/pini2013/fig7.toml`)", ""], status
+        return lines + [_not_run("fig7.toml"), ""], status
     with_fixed = basic.groupby(["N", "sigma"]).case.transform(lambda c: c.str.startswith("fixed").any())
     basic = basic[with_fixed]  # the conditions with the references (the cost-based-only ones: Figs. 8-9)
     lines += [f"`fig7.toml`, {_runs_note(basic)}. Median objects delivered per condition:", ""]
@@ -481,7 +487,7 @@ def _section_exploration(t: pd.DataFrame, s: pd.DataFrame, figures: Path) -> tup
     lines = ["## Sect. 5.4, Figs. 13-14: exploration against exploitation", ""]
     status: dict[str, str] = {}
     if sub.empty:
-        return lines + ["(not run: `swarm-mj sweep runs/pini2013/fig13.toml`)", ""], status
+        return lines + [_not_run("fig13.toml"), ""], status
     sub = sub.assign(case=[c for c in sub.case])
     lines += [
         f"`fig13.toml`: {_runs_note(sub)}; the camera range grows from 0.5 to 1.2 m at half time. "
@@ -573,7 +579,7 @@ def _section_long(t: pd.DataFrame) -> tuple[list[str], dict[str, str]]:
     sub = t[t.sweep == "pini2013_long"]
     lines = ["## Longer runs: does the cost-based algorithm catch up? (ours)", ""]
     if sub.empty:
-        return lines + ["(not run: `swarm-mj sweep runs/pini2013/fig7_long.toml`)", ""], {}
+        return lines + [_not_run("fig7_long.toml"), ""], {}
     lines += [
         f"`fig7_long.toml`: {_runs_note(sub)}. Objects delivered, median over seeds:",
         "",
@@ -605,7 +611,7 @@ def _section_fidelity(t: pd.DataFrame) -> tuple[list[str], str]:
     sub = t[t.sweep == "pini2013_fidelity"]
     lines = ["## Fidelity check: full 3D against the fast level", ""]
     if sub.empty:
-        return lines + ["(not run: `swarm-mj sweep runs/pini2013/fidelity_check.toml`)", ""], "not run"
+        return lines + [_not_run("fidelity_check.toml"), ""], "not run"
     lines += [
         f"`fidelity_check.toml`: {_runs_note(sub)}.",
         "",
