@@ -57,6 +57,11 @@ def test_report_rejects_unknown_study_and_unfinished_outputs(tmp_path, capsys):
     assert "no report for study 'nostudy'" in capsys.readouterr().err
     assert cli("report", STUDY, "--from", tmp_path) == 2
     assert "not a finished sweep output" in capsys.readouterr().err
+    bare = tmp_path / "pini2013"  # a study without committed tables, and no --from
+    bare.mkdir()
+    assert cli("report", bare) == 2
+    assert "has no results/ tables yet" in capsys.readouterr().err
+    assert not (bare / "REPORT.md").exists()
 
 
 PINI = STUDY.parent / "pini2013"
