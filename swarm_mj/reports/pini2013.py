@@ -186,7 +186,13 @@ def _boxes(ax, t: pd.DataFrame, group: str, cases: list[str], title: str) -> Non
         keep = [i for i, d in enumerate(data) if len(d)]
         if not keep:
             continue
-        bp = ax.boxplot([data[i] for i in keep], positions=pos[keep], widths=width * 0.85, patch_artist=True)
+        bp = ax.boxplot(
+            [data[i] for i in keep],
+            positions=pos[keep],
+            widths=width * 0.85,
+            patch_artist=True,
+            medianprops={"color": "black"},
+        )
         for patch in bp["boxes"]:
             patch.set_facecolor(f"C{k}")
         ax.plot([], [], color=f"C{k}", lw=6, label=case)
@@ -216,7 +222,8 @@ def _histograms(path: Path, s: pd.DataFrame, rows: list, row_key: str, quarters:
             if i == 0:
                 ax.set_title(f"quarter {q}", fontsize=8)
             if j == 0:
-                ax.set_ylabel(f"{row_key} = {r:g}\n% selected" if isinstance(r, float | int) else str(r), fontsize=7)
+                shown = f"{row_key} = {r:g}" if isinstance(r, float | int | np.number) else str(r)
+                ax.set_ylabel(f"{shown}\n% selected", fontsize=7)
     fig.suptitle(title, fontsize=9)
     plots.save(fig, path)
 
@@ -265,15 +272,12 @@ def _section_basic(t: pd.DataFrame, s: pd.DataFrame, figures: Path) -> tuple[lis
     lines += ["Figure `pini2013_fig7.png` (as the paper's Fig. 7: the best fixed L of each condition).", ""]
 
     # finding 1: the best fixed L against sigma and N
-    checks = []
-    for n in sorted({n for n, _ in best_L}):
-        ls = [best_L[(n, sg)] for sg in sigmas if (n, sg) in best_L]
-        checks.append(all(b <= a for a, b in zip(ls, ls[1:], strict=False)))
-    for sg in sigmas:
-        ls = [best_L[(n, sg)] for n in sorted({n for n, _ in best_L}) if (n, sg) in best_L]
-        checks.append(all(b <= a for a, b in zip(ls, ls[1:], strict=False)))
+    series = [[best_L[(n, sg)] for sg in sigmas if (n, sg) in best_L] for n in sorted({n for n, _ in best_L})]
+    series += [[best_L[(n, sg)] for n in sorted({n for n, _ in best_L}) if (n, sg) in best_L] for sg in sigmas]
+    checks = [all(b < a for a, b in zip(ls, ls[1:], strict=False)) for ls in series if len(ls) > 1]
     held = sum(checks)
-    status["fig7_best_fixed"] = _verdict(held, len(checks), f"{held} of {len(checks)} rows/columns non-increasing")
+    detail = f"{held} of {len(checks)} strictly shorter (each N over sigma, each sigma over N)"
+    status["fig7_best_fixed"] = _verdict(held, len(checks), detail)
     # finding 2: never partition
     never_lines = []
     small, large = min(basic.N), max(basic.N)
