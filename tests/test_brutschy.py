@@ -224,11 +224,13 @@ def test_report_mae_of_a_hand_made_series(tmp_path):
     hand-made run: R = 0.5, 0.75, 1, 0.75 against R_opt = 0.5 gives (0 + 0.25 + 0.5 + 0.25) / 4."""
     from swarm_mj.reports.brutschy2012 import _section_fig11
 
-    series = {"r1": pd.DataFrame({"t": [0.0, 5.0, 10.0, 15.0], "allocation_ratio": [0.5, 0.75, 1.0, 0.75],
-                                  "objects_collected": [0.0, 1.0, 2.0, 3.0]})}  # fmt: skip
-    table = pd.DataFrame({"run_id": ["r1"], "swarm.0.params.m": [8.0], "objects_collected": [3.0],
-                          "mae": [0.123], "switches_total": [4.0]})  # fmt: skip
-    lines = _section_fig11(table, series, tmp_path, r_opt=0.5, p_max=3.0)
+    series = pd.DataFrame({"sweep": "fig11", "run_id": "r1", "t": [0.0, 5.0, 10.0, 15.0],
+                           "allocation_ratio": [0.5, 0.75, 1.0, 0.75], "objects_collected": [0.0, 1.0, 2.0, 3.0],
+                           "switches": [0.0, 1.0, 2.0, 4.0]})  # fmt: skip
+    table = pd.DataFrame({"sweep": ["fig11"], "run_id": ["r1"], "overrides": ['{"swarm.0.params.m": 8}'], "m": [8.0],
+                          "objects_collected": [3.0], "mae": [0.123], "switches_total": [4.0], "seed": [1],
+                          "duration_min": [60], "fidelity": ["fast"]})  # fmt: skip
+    lines, _ = _section_fig11(table, series, tmp_path, r_opt=0.5, p_max=3.0)
     row = next(line for line in lines if line.startswith("| 8 |")).split("|")
     assert row[4].strip() == "0.250/0.250/0.250"  # MAE ours (our R_opt), from the series
     assert row[5].strip() == "0.123/0.123/0.123"  # the run's own mae (summary.json)
