@@ -611,6 +611,56 @@ def _section_long(t: pd.DataFrame) -> tuple[list[str], dict[str, str]]:
     return lines, {"long": _verdict(held, len(ratios), detail + " (criterion >= 0.90)")}
 
 
+def _section_differences(t: pd.DataFrame, s: pd.DataFrame) -> list[str]:
+    """Where the cost-based robots fall behind, what the tables say about why, and what is untested."""
+    lines = ["## Where we differ, and the likely reasons", ""]
+    cost = t[t.algorithm == "cost_based"]
+    fixed = t[t.algorithm == "fixed"]
+    if cost.empty or fixed.empty:
+        return lines + ["(needs cost-based and fixed runs)", ""]
+    keys = ["sweep", "N", "sigma", "arena", "D", "duration_h", "fidelity"]
+    lost_cb = cost.groupby(keys).times_lost.median()
+    best = fixed.groupby(keys + ["case"]).objects_delivered.median().groupby(level=keys).idxmax()
+    lost_best = pd.Series({k: fixed[(fixed[keys] == pd.Series(k, index=keys)).all(axis=1) & (fixed.case == v[-1])]
+                           .times_lost.median() for k, v in best.items()})  # fmt: skip
+    both = lost_cb.index.intersection(lost_best.index)
+    ratio = (lost_cb[both] / lost_best[both]).to_numpy(float)
+    sel = s[(s.algorithm == "cost_based") & (s.quarter == 4)]
+    total = sel["count"].sum()
+    beyond = sel[np.isfinite(sel.L_sel) & (sel.L_sel >= sel.D.fillna(4.0))]["count"].sum()
+    share_np = sel[~np.isfinite(sel.L_sel)]["count"].sum() / total if total else float("nan")
+    lines += [
+        "The cost-based robots deliver less than the best fixed L in every condition we ran (the paper: near it in "
+        "most). What the tables say:",
+        "",
+        f"- They get lost more: the median times lost of cost-based over the best fixed L's, per condition: "
+        f"{np.nanmin(ratio):.2f}-{np.nanmax(ratio):.2f} (median {np.nanmedian(ratio):.2f}, {len(ratio)} conditions).",
+        f"- In the last quarter {share_np:.0%} of their choices are L_np and {beyond / total if total else 0:.1%} "
+        "are lengths at or beyond D (entries a trip can never update once D^ overestimates D: a trap of Eqs. "
+        "1-2 with the index recomputed at the nest; rare here).",
+        "- Time to learn explains part of it at most: in 8-hour runs the second half still reaches only the ratio "
+        "in 'Longer runs' of the best fixed L's.",
+        "",
+        "Untested readings that may matter (none was switched: each needs the runs again, which this machine's "
+        "time did not allow):",
+        "",
+        "- A returning robot counts objects again within 0.5 m of its target, so it can take the object it has just "
+        "dropped (with L = 0.5 m it leap-frogs one object to the nest); the paper's robot ignores objects on the "
+        "way and searches only at the target.",
+        "- New lengths join with a random cost in [0, 1) s, far below any measured cost: each is tried until its "
+        "estimate (1 - 0.75^k of the true cost after k updates) rises above the others', a long built-in "
+        "exploration the paper does not describe; costs on the scale of measured ones would explore less.",
+        "- The index recomputed at the nest is the nearest L_i; the paper's 'a smaller L_i' may mean the next shorter "
+        "one.",
+        "- The grip wait (median 8 s) is added after the physical approach; the paper's samples span 'from the "
+        "moment the object was perceived to the moment it was gripped'.",
+        "- Alg. 1 as printed changes only a right speed > 0 and a left speed < 0; if line 5 meant a left speed > 0, "
+        "the drift per metre doubles (sigma_bar was calibrated on the authors' code).",
+        "",
+    ]
+    return lines
+
+
 def _section_fidelity(t: pd.DataFrame) -> tuple[list[str], str]:
     sub = t[t.sweep == "pini2013_fidelity"]
     lines = ["## Fidelity check: full 3D against the fast level", ""]
@@ -685,7 +735,7 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
     for label, key in rows:
         lines.append(f"| {label} | {PAPER[key]} | {status.get(key, 'not run')} |")
     lines += [f"| fidelity check | (ours) | {st_fid} |", ""]
-    lines += basic + long + env + dist + expl + fid
+    lines += basic + long + env + dist + expl + fid + _section_differences(t, s)
     lines += [
         "## Readings where the paper is silent or ambiguous",
         "",
