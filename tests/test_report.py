@@ -70,8 +70,6 @@ PINI = STUDY.parent / "pini2013"
 def test_pini_report_regenerates_from_the_committed_tables(tmp_path):
     """runs/pini2013/REPORT.md is what `swarm-mj report runs/pini2013` writes from the tables
     committed beside it, byte for byte."""
-    if not (PINI / "results" / "runs.csv.gz").exists():  # until the first results are committed
-        pytest.skip("no committed Pini results yet")
     study = tmp_path / "pini2013"
     shutil.copytree(PINI, study)
     assert cli("report", study, "--figures", tmp_path / "figures") == 0
@@ -103,5 +101,10 @@ def test_pini_report_from_small_sweeps(tmp_path):
         assert heading in text
     runs = __import__("pandas").read_csv(study / "results" / "runs.csv.gz")
     assert set(runs.sweep) == {"pini2013_fig10_small", "pini2013_fig13"} and len(runs) == 2 + 6
+    # an output given again replaces its own runs: the same tables, the same report
+    tables = [(study / "results" / f).read_bytes() for f in ("runs.csv.gz", "selections.csv.gz")]
+    assert cli("report", study, "--from", outs[1], "--figures", figures) == 0
+    assert [(study / "results" / f).read_bytes() for f in ("runs.csv.gz", "selections.csv.gz")] == tables
+    assert (study / "REPORT.md").read_text() == text
     assert (figures / "pini2013_fig10.png").stat().st_size > 1000
     assert (figures / "pini2013_fig13.png").stat().st_size > 1000

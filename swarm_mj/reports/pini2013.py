@@ -129,8 +129,11 @@ def extract(study: Path, outputs: list[Path], results: Path) -> None:
         runs = pd.concat([_without(runs, new, identity), new])
         sels = pd.concat([_without(sels, new, identity), pd.DataFrame(sel_rows)])
     order = ["sweep", "case", "N", "sigma", "arena", "D", "fidelity", "seed"]
-    runs.sort_values(order).to_csv(runs_path, index=False, float_format="%.6g")
-    sels.sort_values(order + ["quarter", "L_sel"]).to_csv(sel_path, index=False, float_format="%.6g")
+    text = ["sweep", "case", "algorithm", "arena", "fidelity"]
+    runs, sels = (df.astype({c: float for c in df.columns if c not in text}) for df in (runs, sels))
+    gz = {"method": "gzip", "mtime": 0}  # the same tables give the same bytes
+    runs.sort_values(order).to_csv(runs_path, index=False, float_format="%.6g", compression=gz)
+    sels.sort_values(order + ["quarter", "L_sel"]).to_csv(sel_path, index=False, float_format="%.6g", compression=gz)
 
 
 def _not_run(sweep_file: str) -> str:
@@ -143,8 +146,13 @@ def _without(table: pd.DataFrame, new: pd.DataFrame, keys: list[str]) -> pd.Data
     """The rows of ``table`` whose ``keys`` match no row of ``new``."""
     if table.empty or new.empty:
         return table
-    ids = pd.MultiIndex.from_frame(new[keys].astype(str))
-    return table[~pd.MultiIndex.from_frame(table[keys].astype(str)).isin(ids)]
+
+    def canonical(df: pd.DataFrame) -> pd.MultiIndex:  # 4, 4.0 and "4.0" are one value, as the CSV writes it
+        text = ("sweep", "case", "arena", "fidelity")
+        cols = {k: df[k].astype(str) if k in text else pd.to_numeric(df[k]).map("{:.6g}".format) for k in keys}
+        return pd.MultiIndex.from_frame(pd.DataFrame(cols))
+
+    return table[~canonical(table).isin(canonical(new))]
 
 
 # --- helpers ----------------------------------------------------------------------------------------
@@ -633,8 +641,12 @@ def _section_differences(t: pd.DataFrame, s: pd.DataFrame) -> list[str]:
         "The cost-based robots deliver less than the best fixed L in every condition we ran (the paper: near it in "
         "most). What the tables say:",
         "",
-        f"- They get lost more: the median times lost of cost-based over the best fixed L's, per condition: "
-        f"{np.nanmin(ratio):.2f}-{np.nanmax(ratio):.2f} (median {np.nanmedian(ratio):.2f}, {len(ratio)} conditions).",
+        "- They get lost more: the median times lost of cost-based over the best fixed L's, per condition (case): "
+        + (
+            f"{np.nanmin(ratio):.2f}-{np.nanmax(ratio):.2f} (median {np.nanmedian(ratio):.2f}; {len(ratio)} cases)."
+            if np.any(np.isfinite(ratio))
+            else "none lost in these runs."
+        ),
         f"- In the last quarter {share_np:.0%} of their choices are L_np and {beyond / total if total else 0:.1%} "
         "are lengths at or beyond D (entries a trip can never update once D^ overestimates D: a trap of Eqs. "
         "1-2 with the index recomputed at the nest; rare here).",
