@@ -7,7 +7,7 @@ sweeps, recognised by the ``name`` in their sweep.json) into the study's compres
 tables, ``results/runs.csv.gz`` (one row per run: the condition and the final metrics) and
 ``results/selections.csv.gz`` (how often each partition length was chosen per quarter of each
 run); it then writes REPORT.md from those tables alone, so the committed tables regenerate it
-(``swarm-mj report runs/pini2013``, no ``--from``). Outputs given again replace their sweep's rows.
+(``swarm-mj report runs/pini2013``, no ``--from``). A run given again replaces its own row.
 """
 
 from __future__ import annotations
@@ -102,8 +102,8 @@ def _condition(study: Path, sweep: dict, row: pd.Series) -> dict:
 
 
 def extract(study: Path, outputs: list[Path], results: Path) -> None:
-    """Add the runs of ``outputs`` to ``results``/runs.csv.gz and selections.csv.gz (replacing
-    earlier rows of the same sweeps)."""
+    """Add the runs of ``outputs`` to ``results``/runs.csv.gz and selections.csv.gz; a run already
+    there (same sweep, condition and seed) is replaced."""
     if not outputs:
         return
     results.mkdir(parents=True, exist_ok=True)
