@@ -52,6 +52,16 @@ ARENA_RATIO = {"symmetric": 0.5, "asymmetric": 0.67}
 #: the sweeps whose per-sample series the report needs (the curves and S_2min)
 SERIES_SWEEPS = ("fig11", "fig13", "fig13_fold", "real_robots")
 SERIES_COLUMNS = ["sweep", "run_id", "t", "objects_collected", "allocation_ratio", "switches"]
+METRICS = [
+    "objects_collected",
+    "allocation_ratio_final",
+    "allocation_ratio_before_move",
+    "mae",
+    "mae_before",
+    "mae_after",
+    "switches_total",
+    "wall_seconds",
+]
 RUN_COLUMNS = [
     "sweep",
     "run_id",
@@ -76,24 +86,7 @@ RUN_COLUMNS = [
     "seed",
     "status",
     "error",
-    "objects_collected",
-    "allocation_ratio_final",
-    "allocation_ratio_before_move",
-    "mae",
-    "mae_before",
-    "mae_after",
-    "switches_total",
-    "wall_seconds",
-]
-METRICS = [
-    "objects_collected",
-    "allocation_ratio_final",
-    "allocation_ratio_before_move",
-    "mae",
-    "mae_before",
-    "mae_after",
-    "switches_total",
-    "wall_seconds",
+    *METRICS,
 ]
 WINDOW = 120.0  # s, the paper's S_2min window
 FLOAT_COLUMNS = ["n_store", "m", "k", "gamma", "switch_cost", "r_opt", "interface_move_time", "duration_min", *METRICS]
