@@ -7,6 +7,13 @@ memory is its own): a warm-up, then the scenario's duration through the same loo
 controllers, actuation, scenario) and a recording taken as ``swarm-mj run --record`` would
 (recording).
 
+Each run case also measures its **physics floor**: a fresh world of the same scenario and seed,
+the same warm-up, then the timed stretch stepped by ``mj_step`` alone, each control period's
+drive inputs replayed as the run wrote them (no sensors, controllers, scenario, checks or
+recording). Replayed inputs give the same trajectories as the run whenever the scenario changes
+no body (no grips, teleports or welds): ``floor_replay_exact`` says whether the final state
+matched bit for bit. ``of_floor`` is the run's real-time factor as a fraction of the floor's.
+
 The ``env`` case steps ``pini-20`` through ``swarm_mj.env.make_env`` instead, its group driven
 by a numpy policy over the observation dict (recording as the run case does), and times the
 ``pini-20`` run case in the same process, alternately, best of ``ENV_REPEATS`` each: its target
@@ -20,6 +27,7 @@ import multiprocessing as mp
 import os
 import platform
 import resource
+import subprocess
 import tempfile
 import time
 from collections import defaultdict
@@ -31,7 +39,7 @@ from queue import Empty
 import numpy as np
 
 from swarm_mj.config import Config, load_config
-from swarm_mj.fidelity import LEVELS
+from swarm_mj.fidelity import LEVELS, Drive
 
 TARGETS = {
     ("brutschy-18", "full"): 60,
@@ -74,6 +82,25 @@ def cases() -> list[Case]:
     )
 
 
+def commit() -> str:
+    """The git commit the package runs from ("+changes" when tracked files differ from it), or
+    "unknown" outside a git checkout."""
+    here = Path(__file__).resolve().parent
+    try:
+        head = subprocess.run(
+            ["git", "-C", str(here), "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=True
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "-C", str(here), "status", "--porcelain", "--untracked-files=no"],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return head + ("+changes" if dirty else "")
+
+
 def machine() -> dict:
     cpu = platform.processor() or ""
     try:
@@ -83,12 +110,46 @@ def machine() -> dict:
                 break
     except OSError:
         pass
-    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(), "system": platform.system()}
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "python": platform.python_version(),
+        "system": platform.system(),
+        "commit": commit(),
+    }
 
 
-def _time_run(config: Config, quick: bool) -> tuple[float, float, dict, int, int]:
-    """A warm-up, then the timed stretch as ``swarm-mj run --record`` runs it: (simulated s, wall s,
-    the phases' wall s, physics steps, robots)."""
+class _LoggedDrive(Drive):
+    """A group's drive that keeps what it writes each control period (the floor replays it)."""
+
+    def __init__(self, inner: Drive):
+        self.inner = inner
+        self.log: list[tuple[np.ndarray, np.ndarray]] = []
+
+    def apply(self, model, data, left, right) -> None:
+        self.log.append((left.copy(), right.copy()))
+        self.inner.apply(model, data, left, right)
+
+    def stop(self, model, data) -> None:
+        self.inner.stop(model, data)
+
+
+@dataclass
+class _Timed:
+    """A timed stretch: simulated s, wall s, the phases' wall s, physics steps, robots, and (run
+    cases) each group's drive inputs per control period and the final qpos."""
+
+    seconds: float
+    wall: float
+    timer: dict
+    steps: int
+    robots: int
+    inputs: list[list[tuple[np.ndarray, np.ndarray]]] | None = None
+    qpos: np.ndarray | None = None
+
+
+def _time_run(config: Config, quick: bool) -> _Timed:
+    """A warm-up, then the timed stretch as ``swarm-mj run --record`` runs it."""
     from swarm_mj.recorder import Recorder
     from swarm_mj.runner import Sampler, simulate
     from swarm_mj.world import World
@@ -97,6 +158,10 @@ def _time_run(config: Config, quick: bool) -> tuple[float, float, dict, int, int
     run = config.run
     world.run(min(WARM_UP, run.duration))
     seconds = run.duration * (QUICK_FRACTION if quick else 1.0)
+    logged = []
+    for g in world.groups:
+        g.actuators.drive = _LoggedDrive(g.actuators.drive)
+        logged.append(g.actuators.drive)
     world.timer = timer = defaultdict(float)
     steps0 = world.physics_steps
     with tempfile.TemporaryDirectory() as tmp:
@@ -109,7 +174,29 @@ def _time_run(config: Config, quick: bool) -> tuple[float, float, dict, int, int
         recorder.close()
         timer["recording"] += time.perf_counter() - r0
         wall = time.perf_counter() - t0
-    return seconds, wall, timer, world.physics_steps - steps0, world.n_robots
+    inputs = [d.log for d in logged]
+    return _Timed(seconds, wall, timer, world.physics_steps - steps0, world.n_robots, inputs, world.data.qpos.copy())
+
+
+def _time_floor(config: Config, run: _Timed) -> tuple[float, bool]:
+    """The physics floor of a timed run: (wall s of ``mj_step`` alone over the same stretch,
+    whether the replay ended in the run's state bit for bit)."""
+    import mujoco
+
+    from swarm_mj.world import World
+
+    world = World(config)
+    world.run(min(WARM_UP, config.run.duration))
+    m, d, substeps = world.model, world.data, world.substeps
+    drives = [g.actuators.drive for g in world.groups]
+    clock, wall = time.perf_counter, 0.0
+    for k in range(len(run.inputs[0]) if run.inputs else 0):
+        for drive, log in zip(drives, run.inputs, strict=True):
+            drive.apply(m, d, *log[k])
+        t0 = clock()
+        mujoco.mj_step(m, d, substeps)
+        wall += clock() - t0
+    return wall, bool(np.array_equal(d.qpos, run.qpos))
 
 
 def _env_policy(robot):
@@ -125,7 +212,7 @@ def _env_policy(robot):
     return policy
 
 
-def _time_env(config: Config, quick: bool) -> tuple[float, float, dict, int, int]:
+def _time_env(config: Config, quick: bool) -> _Timed:
     """``_time_run``'s stretch, stepped through ``make_env`` with a numpy policy (timed as the
     "controllers" phase) and its ``record`` outputs."""
     from swarm_mj.env import make_env
@@ -149,7 +236,7 @@ def _time_env(config: Config, quick: bool) -> tuple[float, float, dict, int, int
             ts = env.step(action)
         wall = time.perf_counter() - t0
         env.close()
-    return seconds, wall, timer, world.physics_steps - steps0, world.n_robots
+    return _Timed(seconds, wall, timer, world.physics_steps - steps0, world.n_robots)
 
 
 def _measure(case: Case, fidelity: str, quick: bool, queue, plugins: tuple[str, ...] = ()) -> None:
@@ -164,13 +251,20 @@ def _measure(case: Case, fidelity: str, quick: bool, queue, plugins: tuple[str, 
         for _ in range(ENV_REPEATS):
             runs.append(_time_run(config, quick))
             envs.append(_time_env(config, quick))
-        seconds, wall, timer, steps, robots = min(envs, key=lambda r: r[1])
-        run_wall = min(r[1] for r in runs)
-        run_rtf = seconds / run_wall
-        extra = {"run_case": ENV_BASE, "run_real_time_factor": run_rtf, "overhead_vs_run": wall / run_wall - 1.0}
+        timed = min(envs, key=lambda r: r.wall)
+        run_wall = min(r.wall for r in runs)
+        run_rtf = timed.seconds / run_wall
+        extra = {"run_case": ENV_BASE, "run_real_time_factor": run_rtf, "overhead_vs_run": timed.wall / run_wall - 1.0}
         target = run_rtf / (1.0 + ENV_OVERHEAD_TARGET)
     else:
-        seconds, wall, timer, steps, robots = _time_run(config, quick)
+        timed = _time_run(config, quick)
+        floor_wall, exact = _time_floor(config, timed)
+        extra = {
+            "floor_real_time_factor": timed.seconds / floor_wall,
+            "of_floor": floor_wall / timed.wall,
+            "floor_replay_exact": exact,
+        }
+    seconds, wall, timer, steps, robots = timed.seconds, timed.wall, timed.timer, timed.steps, timed.robots
     share = {k: v / wall for k, v in sorted(timer.items())}
     share["other"] = max(0.0, 1.0 - sum(share.values()))
     queue.put(
@@ -236,7 +330,7 @@ def _result(queue, proc, what: str) -> dict:
 
 
 HEADER = (
-    f"{'case':<12} {'fidelity':<5} {'robots':>6} {'RTF':>8} {'target':>6} {'us/step':>8} "
+    f"{'case':<12} {'fidelity':<5} {'robots':>6} {'RTF':>8} {'target':>6} {'floor':>8} {'of fl.':>6} {'us/step':>8} "
     f"{'physics':>7} {'sensors':>7} {'control':>7} {'actuat.':>7} {'scen.':>6} {'record':>6} {'MB':>6}"
 )
 
@@ -244,13 +338,14 @@ HEADER = (
 def format_row(r: dict) -> str:
     s = r["share"]
     target = f"{r['target_real_time_factor']:.3g}" if r["target_real_time_factor"] else "–"
+    floor = f"{r['floor_real_time_factor']:>8.1f} {r['of_floor']:>6.0%}" if "of_floor" in r else f"{'–':>8} {'–':>6}"
     env = (
         f"  {r['overhead_vs_run']:+.0%} wall per sim s vs {r['run_case']} ({r['run_real_time_factor']:.1f}x)"
         if "overhead_vs_run" in r
         else ""
     )
     return (
-        f"{r['case']:<12} {r['fidelity']:<5} {r['robots']:>6} {r['real_time_factor']:>8.1f} {target:>6} "
+        f"{r['case']:<12} {r['fidelity']:<5} {r['robots']:>6} {r['real_time_factor']:>8.1f} {target:>6} {floor} "
         f"{r['us_per_step']:>8.0f} {s.get('physics', 0):>7.0%} {s.get('sensors', 0):>7.0%} "
         f"{s.get('controllers', 0):>7.0%} {s.get('actuation', 0):>7.0%} {s.get('scenario', 0):>6.0%} "
         f"{s.get('recording', 0):>6.0%} {r['peak_memory_mb']:>6.0f}{env}"

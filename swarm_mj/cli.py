@@ -285,7 +285,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         print(f"swarm-mj bench: {exc}", file=sys.stderr)
         return EXIT_USAGE
     info = machine()
-    print(f"machine: {info['cpu']}, {info['cores']} cores, Python {info['python']}")
+    print(f"machine: {info['cpu']}, {info['cores']} cores, Python {info['python']}; commit {info['commit']}")
     print(HEADER)
     try:
         results = run_bench(args.cases, args.quick, tuple(args.fidelity or LEVELS), plugins=args.plugins)
