@@ -51,6 +51,16 @@ def wait_for_port(port: int, what: str, seconds: float = 60.0) -> None:
         time.sleep(0.2)
 
 
+def default_sigint() -> None:
+    """``preexec_fn`` for a child a test interrupts with SIGINT: restore the default action. A
+    shell without job control starts background commands with SIGINT ignored (POSIX), and Python
+    keeps an inherited SIG_IGN instead of installing its KeyboardInterrupt handler, so a suite run
+    as ``.ci/run &`` would see the child ignore the test's Ctrl-C."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def stop_all(procs: list) -> None:
     """Terminate server processes (last started first), killing any that do not stop in 20 s."""
     import subprocess

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import cli
+from conftest import cli, default_sigint
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "runs" / "examples" / "footbots.toml"
@@ -274,6 +274,7 @@ def test_sigint_leaves_no_output(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
         env=env,
+        preexec_fn=default_sigint,
     )
     deadline = time.monotonic() + 120
     while not list(tmp_path.glob(".out.partial-*")) and time.monotonic() < deadline:

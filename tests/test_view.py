@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import cli, free_port
+from conftest import cli, default_sigint, free_port
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "runs" / "examples" / "footbots.toml"
@@ -62,7 +62,12 @@ def serving(recording: Path, tmp_path: Path) -> Iterator[Viewer]:
     command = [sys.executable, "-m", "swarm_mj.cli", "view", "--web", "--web-port", web_port, "--grpc-port", grpc_port]
     with stderr.open("w") as err:
         proc = subprocess.Popen(
-            [str(c) for c in [*command, recording]], stdout=subprocess.PIPE, stderr=err, text=True, cwd=ROOT
+            [str(c) for c in [*command, recording]],
+            stdout=subprocess.PIPE,
+            stderr=err,
+            text=True,
+            cwd=ROOT,
+            preexec_fn=default_sigint,
         )
     lines: queue.Queue[str | None] = queue.Queue()
 
