@@ -29,7 +29,6 @@ class Group:
     body_ids: np.ndarray
     qpos_adr: np.ndarray
     dof_adr: np.ndarray
-    rangefinders: np.ndarray
     start_poses: np.ndarray
     controller: Controller
     senses: GroupSenses

@@ -2,7 +2,13 @@
 
 The arena builds its spec (``swarm_mj.arena``); objects and robots attach themselves to it
 (``swarm_mj.robots``), each robot at its group's fidelity level (``swarm_mj.fidelity``) with its
-gripper weld; the compiled model's ids are then looked up once per group. The controllers and
+gripper weld; the compiled model's ids are then looked up once per group.
+
+The physics model is compiled from a copy of that spec without what mj_step would place every
+step for nobody: the robots' sensor sites and their rangefinders (the sensor layer casts from
+the robot type's sensor layout; MuJoCo's sensors are off in the step). That is a quarter of a
+fast foot-bot step, with the same trajectories bit for bit. The full spec stays with the world
+(``Assembly.spec``) for MuJoCo's own rangefinders (``sensors.proximity_mujoco``). The controllers and
 the scenario are the classes the configuration resolved when the file was read.
 """
 
@@ -53,10 +59,13 @@ def build(config: Config, seed: int) -> Assembly:
     spec.option.timestep = config.run.physics_dt
     # sensors are evaluated by the sensor layer at the control tick, never inside mj_step
     spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_SENSOR
+    # no body has more than a few colliding geoms: the mid-phase's bounding-volume trees cost more
+    # than they prune (5 % of a full-fidelity step; the same contacts, bit for bit)
+    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_MIDPHASE
     obj_names, obj_kinds, obj_home = _attach_objects(spec, layout)
     start_poses, names = _attach_robots(spec, config, layout, obj_home, seed)
     try:
-        model = spec.compile()
+        model = physics_spec(spec, [n for group in names for n in group]).compile()
     except Exception as exc:
         raise ValueError(f"cannot compile the world: {exc}") from exc
     model.flg_surfacevel = 1
@@ -88,6 +97,24 @@ def build(config: Config, seed: int) -> Assembly:
         ),
         scenario=config.scenario.scenario_class(config.scenario.params),
     )
+
+
+#: The robots' sites the physics model keeps (the gripper's is where objects are held).
+PHYSICS_SITES = ("gripper",)
+
+
+def physics_spec(spec: mujoco.MjSpec, robots: list[str]) -> mujoco.MjSpec:
+    """A copy of the world's ``spec`` without the robots' (attach prefixes ``robots``) sites other
+    than ``PHYSICS_SITES`` and without any MJCF sensor: the same bodies, joints, geoms and ids of
+    each, so states and drives carry over between the two compiled models."""
+    lean = spec.copy()
+    for sensor in list(lean.sensors):
+        lean.delete(sensor)
+    prefixes = tuple(f"{r}/" for r in robots)
+    for site in list(lean.sites):
+        if site.name.startswith(prefixes) and site.name.split("/")[-1] not in PHYSICS_SITES:
+            lean.delete(site)
+    return lean
 
 
 def _attach_objects(spec: mujoco.MjSpec, layout: ArenaLayout) -> tuple[list[str], list[str], np.ndarray]:
@@ -193,7 +220,6 @@ def _group(
     body = np.array([model.body(f"{n}/{rtype.root}").id for n in names], dtype=int)
     qpos_adr, dof_adr = _joint_adr(model, body)
     leds = np.array([[model.geom(f"{n}/led_{k:02d}").id for k in range(rtype.n_leds)] for n in names], dtype=int)
-    ir = np.array([[model.sensor(f"{n}/ir_{k:02d}").id for k in range(rtype.n_proximity)] for n in names], dtype=int)
     return Group(
         index=gi,
         label=sw.label,
@@ -204,7 +230,6 @@ def _group(
         body_ids=body,
         qpos_adr=qpos_adr,
         dof_adr=dof_adr,
-        rangefinders=ir,
         start_poses=start_poses,
         controller=sw.controller_class(sw.count, rtype, sw.params, seeding.stream(seed, f"controller/{gi}")),
         senses=GroupSenses(

@@ -252,19 +252,20 @@ def last_readings(groups) -> dict[str, dict[str, np.ndarray]]:
     return {g.label: readings(g.last_obs) for g in groups if g.last_obs is not None}
 
 
-def proximity_mujoco(model: mujoco.MjModel, data: mujoco.MjData, sensor_ids: np.ndarray, cutoff: float) -> np.ndarray:
-    """The same proximity readings from the MJCF's rangefinder sensors (MuJoCo's own rays).
+def proximity_mujoco(world, group) -> np.ndarray:
+    """The proximity readings of ``group`` from the MJCF's rangefinder sensors (MuJoCo's own rays),
+    without noise: (n, n_ir), m; kept for cross-checking the compiled casts (swarm_mj.geometry).
 
-    Evaluates every position sensor of the model once (kinematics, then mj_sensorPos); kept for
-    cross-checking the compiled casts (swarm_mj.geometry). ``sensor_ids``: (n, n_ir), e.g. a
-    group's ``rangefinders``.
-    """
-    saved = model.opt.disableflags
-    model.opt.disableflags = saved & ~int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
-    try:
-        mujoco.mj_kinematics(model, data)
-        mujoco.mj_sensorPos(model, data)
-    finally:
-        model.opt.disableflags = saved
-    raw = data.sensordata[model.sensor_adr[sensor_ids]]
+    The world's physics model has no rangefinders (``builder.physics_spec``): its full spec is
+    compiled here (same bodies and joints), posed from the world's state and its position sensors
+    evaluated once."""
+    model = world.spec.compile()
+    data = mujoco.MjData(model)
+    data.qpos[:] = world.data.qpos
+    model.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_sensorPos(model, data)
+    ids = np.array([[model.sensor(f"{n}/ir_{k:02d}").id for k in range(group.rtype.n_proximity)] for n in group.names])
+    raw = data.sensordata[model.sensor_adr[ids]]
+    cutoff = group.rtype.proximity_range
     return np.where((raw < 0) | (raw > cutoff), cutoff, raw)

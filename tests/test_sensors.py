@@ -41,7 +41,7 @@ def test_wall_in_front(robot, fidelity):
 
 
 def _mujoco_rays(world, group):
-    return proximity_mujoco(world.model, world.data, group.rangefinders, group.rtype.proximity_range)
+    return proximity_mujoco(world, group)
 
 
 @pytest.mark.parametrize("robot", ROBOTS)
