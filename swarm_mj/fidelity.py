@@ -186,7 +186,7 @@ class Fast(Level):
         return ServoDrive(acts, yaw_adr, rtype.wheel_separation, period)
 
     def read_poses(self, qpos, adr) -> np.ndarray:
-        out = qpos[adr[:, None] + np.arange(3)].copy()
+        out = qpos[adr[:, None] + np.arange(3)]  # fancy indexing: a copy
         out[:, 2] = np.angle(np.exp(1j * out[:, 2]))
         return out
 

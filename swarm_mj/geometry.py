@@ -89,6 +89,14 @@ class Shapes:
 
     def circle_args(self) -> tuple:
         """The circle arrays and their grid, in the order the kernels take them."""
+        return self._circle_args
+
+    def wall_args(self) -> tuple:
+        """The wall arrays, in the order the kernels take them."""
+        return self._wall_args
+
+    @cached_property
+    def _circle_args(self) -> tuple:
         g = self.grid
         return (
             np.ascontiguousarray(self.centres, float).reshape(-1, 2),
@@ -103,8 +111,8 @@ class Shapes:
             g.items,
         )
 
-    def wall_args(self) -> tuple:
-        """The wall arrays, in the order the kernels take them."""
+    @cached_property
+    def _wall_args(self) -> tuple:
         return (
             np.ascontiguousarray(self.seg_a, float).reshape(-1, 2),
             np.ascontiguousarray(self.seg_b, float).reshape(-1, 2),

@@ -58,6 +58,30 @@ def _noisy(values, draws, lo, hi, nothing, nothing_value):
     return values
 
 
+@_jit
+def _camera_targets(poses, objects, led_rgb, led_height, object_height, object_colour):
+    """``SensorLayer.camera_targets``: lit rings (robot order), then every object's mark."""
+    n, m = len(poses), len(objects)
+    lit = np.empty(n, np.int64)
+    k = 0
+    for i in range(n):
+        if max(led_rgb[i, 0], led_rgb[i, 1], led_rgb[i, 2]) > 0:
+            lit[k] = i
+            k += 1
+    pos = np.empty((k + m, 3))
+    colour = np.empty((k + m, 3))
+    owner = np.full(k + m, -1, np.int64)
+    for j in range(k):
+        i = lit[j]
+        pos[j, 0], pos[j, 1], pos[j, 2] = poses[i, 0], poses[i, 1], led_height[i]
+        colour[j] = led_rgb[i]
+        owner[j] = i
+    for j in range(m):
+        pos[k + j, 0], pos[k + j, 1], pos[k + j, 2] = objects[j, 0], objects[j, 1], objects[j, 2] + object_height[j]
+        colour[k + j] = object_colour[j]
+    return pos, colour, owner
+
+
 class GroupSenses:
     """Evaluates a group's senses from world truth (the sensor layer's side of the world).
 
@@ -176,15 +200,17 @@ class SensorLayer:
         self.light_intensity = np.array([lt.intensity for lt in layout.lights], float)
         self.robot_radius, self.robot_height, self.led_height = robot_radius, robot_height, led_height
         self.object_radius, self.object_height, self.object_colour = object_radius, object_height, object_colour
+        self._radii = np.concatenate([robot_radius, object_radius])  # robots', then objects' circles
+        self._robots = np.arange(len(robot_radius))
 
     def shapes(self, poses: np.ndarray, objects: np.ndarray, holder: np.ndarray) -> Shapes:
         """What senses are cast against: robots at ``poses`` (N, 3), objects at (M, 3) (an object
         in a gripper belongs to its ``holder``, whose own senses skip it), and the walls."""
         return Shapes(
             centres=np.vstack([poses[:, :2], objects[:, :2]]),
-            radii=np.concatenate([self.robot_radius, self.object_radius]),
+            radii=self._radii,
             heights=np.concatenate([self.robot_height, objects[:, 2] + self.object_height]),
-            owner=np.concatenate([np.arange(len(poses)), holder]),
+            owner=np.concatenate([self._robots, holder]),
             seg_a=self.walls[0],
             seg_b=self.walls[1],
             seg_height=self.walls[2],
@@ -196,16 +222,7 @@ class SensorLayer:
         self, poses: np.ndarray, objects: np.ndarray, led_rgb: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """What cameras can see: lit LED rings and object marks: positions (T, 3), colours, owners."""
-        lit = np.flatnonzero(led_rgb.max(axis=1) > 0)
-        pos = np.vstack(
-            [
-                np.column_stack([poses[lit, :2], self.led_height[lit]]),
-                np.column_stack([objects[:, :2], objects[:, 2] + self.object_height]),
-            ]
-        )
-        colour = np.vstack([led_rgb[lit], self.object_colour])
-        owner = np.concatenate([lit, np.full(len(objects), -1)])
-        return pos, colour, owner
+        return _camera_targets(poses, objects, led_rgb, self.led_height, self.object_height, self.object_colour)
 
     def observe(
         self,

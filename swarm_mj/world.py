@@ -112,6 +112,8 @@ class World:
 
     def poses(self) -> np.ndarray:
         """World truth: (N, 3) poses of all robots, in global robot order."""
+        if len(self.groups) == 1:
+            return self.group_poses(self.groups[0])
         return np.vstack([self.group_poses(g) for g in self.groups])
 
     def odometry_estimates(self) -> np.ndarray:
