@@ -24,6 +24,7 @@ matrices) and how it finds its way (``runs/khaluf/robotic.toml`` draws the layou
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -37,6 +38,33 @@ GREY_PRODUCTION, GREY_REPOSITORY, GREY_CLOSED = 0.5, 0.25, 0.0
 PARKED, TO_TRACK, OUT, FETCH, TURN_FULL, INB, TURN_EMPTY, RETURN, TO_BAY, BACK_UP = range(10)
 #: grey of the "no entry" marks at the two lane mouths a robot must not enter (see the run file)
 GREY_NO_ENTRY = 0.85
+#: the LED ring every robot lights (what other robots' cameras see of it)
+GREEN = np.array([0.0, 1.0, 0.0])
+
+
+@dataclass
+class _Tick:
+    """One tick's readings of all robots (what ``step`` derives from the observation) and the
+    outputs the per-state behaviours fill in, (n,) arrays each."""
+
+    obs: Observation
+    t: float
+    odom: np.ndarray
+    pose: np.ndarray  # (n, 3) map pose from odometry and the last anchor
+    light_bearing: np.ndarray
+    light_strength: np.ndarray
+    inside: np.ndarray  # all ground sensors off the white floor
+    grey: np.ndarray
+    white: np.ndarray  # all ground sensors on the lanes' white floor
+    no_entry: np.ndarray
+    goal: np.ndarray
+    speed: np.ndarray
+    avoid: np.ndarray
+    lane: np.ndarray
+    arc: np.ndarray
+    backing: np.ndarray
+    grip: np.ndarray
+    release: np.ndarray
 
 
 def bay_poses(n: int, hub: tuple[float, float] = (3.0, 2.1)) -> np.ndarray:
@@ -69,6 +97,12 @@ class KhalufTransport(Controller):
         end_depth: m, depth of each object repository beyond its lanes.
         pick_offset: m, the pick spot's distance beyond the lanes' end, on the north lane's axis.
         speed: cruise speed, m/s.
+        lane_avoid: weight of the lane walls' repulsion in the lane keeping (higher weaves
+            between the walls at the fast level, which turns exactly as commanded).
+        light_gain: fraction of the heading error to the production area's light that corrects
+            the odometry's heading each tick (one noisy reading never replaces it).
+        repository_wait: m, how far into an object repository a robot waits while another is in
+            it (one robot at a time).
     """
 
     STATES = ("parked", "to_track", "out", "fetch", "turn_full", "inbound", "turn_empty", "return", "to_bay", "back_up")
@@ -83,6 +117,9 @@ class KhalufTransport(Controller):
         "end_depth": 1.0,
         "pick_offset": 0.5,
         "speed": 0.125,
+        "lane_avoid": 0.5,
+        "light_gain": 0.1,
+        "repository_wait": 0.15,
     }
     REPORTS = {"task": "the task the robot works on (0-based), -1 while it waits in the repository"}
 
@@ -224,172 +261,251 @@ class KhalufTransport(Controller):
     # --- the step -------------------------------------------------------------------------------
 
     def step(self, obs: Observation) -> Command:
-        p = self.params
+        c = self._sense(obs)
+        for r in range(self.n):
+            self._step_robot(r, c)
+        return self._command(obs, c)
+
+    def _sense(self, obs: Observation) -> _Tick:
+        """What this tick's readings say, per robot, and the outputs' defaults."""
         n = self.n
-        odom = obs.odometry
-        pose = self._pose(odom)
         light_bearing, light_strength = light_direction(obs, self.robot)
         ground = obs.ground
-        inside = ground.max(axis=1) < 0.75  # all ground sensors off the white floor
-        grey = ground.mean(axis=1)
-        white = ground.min(axis=1) > 0.9  # all ground sensors on the lanes' white floor
-        no_entry = (ground.min(axis=1) > 0.78) & (ground.max(axis=1) < 0.92)
-        goal = np.zeros(n)
-        speed = np.full(n, p["speed"])
-        avoid = np.ones(n, bool)
-        lane = np.zeros(n, bool)
-        arc = np.zeros(n, bool)
-        backing = np.zeros(n, bool)
-        grip = np.zeros(n, bool)
-        release = np.zeros(n, bool)
-        t = obs.t
-        for r in range(n):
-            s = self.state[r]
-            k = self.task[r]
-            if s == PARKED:
-                speed[r] = 0.0
-                if self.period_seen[r] != self._period(t) and t < self.ends[-1]:
-                    self._decide(r, t, pose[r], -1)
-                    s = self.state[r]
-                    if s == PARKED:
-                        continue
-                else:
-                    continue
-            if s == TO_TRACK and inside[r] and (0.375 < grey[r] < 0.75 or grey[r] < 0.125) and len(self.path[r]) <= 1:
-                self.path[r] = []
-                self.state[r] = s = OUT
+        return _Tick(
+            obs=obs,
+            t=obs.t,
+            odom=obs.odometry,
+            pose=self._pose(obs.odometry),
+            light_bearing=light_bearing,
+            light_strength=light_strength,
+            inside=ground.max(axis=1) < 0.75,  # all ground sensors off the white floor
+            grey=ground.mean(axis=1),
+            white=ground.min(axis=1) > 0.9,  # all ground sensors on the lanes' white floor
+            no_entry=(ground.min(axis=1) > 0.78) & (ground.max(axis=1) < 0.92),
+            goal=np.zeros(n),
+            speed=np.full(n, self.params["speed"]),
+            avoid=np.ones(n, bool),
+            lane=np.zeros(n, bool),
+            arc=np.zeros(n, bool),
+            backing=np.zeros(n, bool),
+            grip=np.zeros(n, bool),
+            release=np.zeros(n, bool),
+        )
+
+    def _step_robot(self, r: int, c: _Tick) -> None:
+        """One robot's behaviour this tick: the state machine, each state in its own method."""
+        k = self.task[r]
+        if self.state[r] == PARKED and self._parked(r, c):
+            return
+        if self._follow_map(r, c):
+            return
+        far = c.pose[r, 0] > self.params["lanes_x"] + 2.0
+        if self.state[r] in (FETCH, TURN_FULL, TURN_EMPTY) and c.light_strength[r] > 0.05 and far:
+            # at the repository the light's direction on the map is known: it corrects the heading
+            self._light_heading(r, c)
+            self._anchor(r, c.odom, tuple(c.pose[r]))
+        if self._back_up(r, c, k):
+            return
+        s = self.state[r]
+        if s == OUT and self._out(r, c, k):
+            return
+        s = self.state[r]
+        if s == FETCH:
+            self._fetch(r, c, k)
+        elif s in (INB, RETURN):
+            self._inbound(r, c, k)
+
+    def _light_heading(self, r: int, c: _Tick) -> None:
+        """Correct the heading estimate c.pose[r, 2] towards what the light's bearing says (the
+        light's place on the map is known), by the fraction ``light_gain`` a tick: one noisy
+        reading of a far light moves it little, a steady one pulls it in (a complementary filter)."""
+        lx, ly = self.params["lanes_x"] - 0.55 - c.pose[r, 0], self._in_y(self.task[r]) - c.pose[r, 1]
+        measured = np.arctan2(ly, lx) - c.light_bearing[r]
+        c.pose[r, 2] = wrap(c.pose[r, 2] + self.params["light_gain"] * wrap(measured - c.pose[r, 2]))
+
+    def _parked(self, r: int, c: _Tick) -> bool:
+        """In the bay: draw again when a new period starts. True: nothing more to do this tick."""
+        c.speed[r] = 0.0
+        if self.period_seen[r] != self._period(c.t) and c.t < self.ends[-1]:
+            self._decide(r, c.t, c.pose[r], -1)
+            return self.state[r] == PARKED
+        return True
+
+    def _follow_map(self, r: int, c: _Tick) -> bool:
+        """Hub, track entry and U-turns: waypoints and arcs of the map by odometry. True: done."""
+        s = self.state[r]
+        pose, grey = c.pose, c.grey
+        if s == TO_TRACK and c.inside[r] and (0.375 < grey[r] < 0.75 or grey[r] < 0.125) and len(self.path[r]) <= 1:
+            self.path[r] = []
+            self.state[r] = s = OUT
+            self.seen_white[r] = False
+        if s in (TURN_FULL, TURN_EMPTY) and not self.path[r]:
+            left_turn = (self.arc_target[r] - pose[r, 2]) % (2 * np.pi)
+            if left_turn < 0.05 or left_turn > 2 * np.pi - 0.5:
+                self.state[r] = s = self.after[r]
                 self.seen_white[r] = False
-            if s in (TURN_FULL, TURN_EMPTY) and not self.path[r]:
-                left_turn = (self.arc_target[r] - pose[r, 2]) % (2 * np.pi)
-                if left_turn < 0.05 or left_turn > 2 * np.pi - 0.5:
-                    self.state[r] = s = self.after[r]
-                    self.seen_white[r] = False
-                else:
-                    arc[r] = True
-                    continue
-            if s in (TO_TRACK, TO_BAY, TURN_FULL, TURN_EMPTY):
+            else:
+                c.arc[r] = True
+                return True
+        if s not in (TO_TRACK, TO_BAY, TURN_FULL, TURN_EMPTY):
+            return False
+        wx, wy = self.path[r][0]
+        dx, dy = wx - pose[r, 0], wy - pose[r, 1]
+        if np.hypot(dx, dy) < 0.1:
+            self.path[r].pop(0)
+            if not self.path[r]:
+                self.state[r] = self.after[r]
+                self.seen_white[r] = False
+                if self.after[r] == PARKED:
+                    c.speed[r] = 0.0
+                    return True
+                s = self.state[r]
+            else:
                 wx, wy = self.path[r][0]
                 dx, dy = wx - pose[r, 0], wy - pose[r, 1]
-                if np.hypot(dx, dy) < 0.1:
-                    self.path[r].pop(0)
-                    if not self.path[r]:
-                        self.state[r] = self.after[r]
-                        self.seen_white[r] = False
-                        if self.after[r] == PARKED:
-                            speed[r] = 0.0
-                            continue
-                        s = self.state[r]
-                    else:
-                        wx, wy = self.path[r][0]
-                        dx, dy = wx - pose[r, 0], wy - pose[r, 1]
-                if s in (TO_TRACK, TO_BAY, TURN_FULL, TURN_EMPTY):
-                    goal[r] = np.arctan2(dy, dx) - pose[r, 2]
-                    continue
-            if s in (FETCH, TURN_FULL, TURN_EMPTY) and light_strength[r] > 0.05:
-                # at the repository the light's direction on the map is known: it fixes the heading
-                lx, ly = p["lanes_x"] - 0.55 - pose[r, 0], self._in_y(k) - pose[r, 1]
-                yaw = np.arctan2(ly, lx) - light_bearing[r]
-                self._anchor(r, odom, (pose[r, 0], pose[r, 1], yaw))
-                pose[r, 2] = yaw
-            if s == BACK_UP:  # out of a lane mouth it must not enter, then try again
-                speed[r] = 0.0
-                if t >= self.back_until[r]:
-                    self.state[r] = self.after[r]
-                    self.seen_white[r] = False
-                else:
-                    backing[r] = True
-                continue
-            near_production = pose[r, 0] < p["lanes_x"] + 2.0 if k >= 0 else True
-            if no_entry[r] and ((s == OUT and near_production) or (s in (INB, RETURN) and not near_production)):
-                self.after[r], self.state[r] = s, BACK_UP
-                self.back_until[r] = t + 3.0
-                backing[r] = True
-                continue
-            if s == OUT:  # light repulsion + obstacle avoidance, east on the south lane
-                if white[r] and pose[r, 0] > p["lanes_x"] + 0.1:
-                    self.seen_white[r] = True
-                if inside[r] and (0.125 < grey[r] < 0.375 or (grey[r] < 0.125 and self.seen_white[r])):
-                    if grey[r] < 0.125:  # the repository is closed: the task has ended
-                        self.closed[r, k] = True
-                        self._anchor(r, odom, (self._lanes_end(k), self._out_y(k), 0.0))
-                        self._arc(r, np.pi, RETURN)
-                        continue
-                    self._anchor(r, odom, (self._lanes_end(k), self._out_y(k), 0.0))
-                    self.state[r] = s = FETCH
-                else:
-                    if not self.seen_white[r]:  # still in the production area: to the south lane
-                        tx = p["lanes_x"] - 0.1 if pose[r, 0] < p["lanes_x"] - 0.15 else p["lanes_x"] + 0.3
-                        gx, gy = tx - pose[r, 0], self._out_y(k) - pose[r, 1]
-                        goal[r] = np.arctan2(gy, gx) - pose[r, 2]
-                        continue
-                    seen = light_strength[r] > 1e-3
-                    goal[r] = light_bearing[r] + np.pi if seen else -pose[r, 2]
-                    lane[r] = True
-                    self._on_lane(r, odom, pose, self._out_y(k), light_bearing[r], light_strength[r])
-                    continue
-            if s == FETCH:  # the object's blob, then grip
-                if obs.holding[r]:  # the object was on the pick spot: that fixes the position
-                    c, sn = np.cos(pose[r, 2]), np.sin(pose[r, 2])
-                    x = self._lanes_end(k) + p["pick_offset"] - 0.16 * c
-                    self._anchor(r, odom, (x, self._out_y(k) - 0.16 * sn, pose[r, 2]))
-                    self._arc(r, np.pi, INB)
-                    goal[r], speed[r] = 0.0, 0.0
-                    continue
-                if inside[r] and grey[r] < 0.125:
-                    self.closed[r, k] = True
-                    self._arc(r, np.pi, RETURN)
-                    continue
-                b = obs.blobs
-                # the object on the pick spot (where the map has it), not one another robot carries
-                dist = np.where(b.valid[r], b.distance[r], 9.0)
-                ang = pose[r, 2] + b.bearing[r]
-                bx = pose[r, 0] + dist * np.cos(ang) - self._lanes_end(k) - p["pick_offset"]
-                by = pose[r, 1] + dist * np.sin(ang) - self._out_y(k)
-                objs = b.valid[r] & (b.colour[r, :, 2] > 0.5) & (b.colour[r, :, 0] < 0.5) & (np.hypot(bx, by) < 0.35)
-                if np.any(objs):
-                    i = int(np.flatnonzero(objs)[0])
-                    avoid[r] = b.distance[r, i] > 0.3
-                    goal[r] = b.bearing[r, i]
-                    speed[r] = min(p["speed"], 0.5 * max(b.distance[r, i] - 0.1, 0.0) + 0.02)
-                    grip[r] = b.distance[r, i] < 0.2
-                else:  # not there yet (being replenished): wait on the lane's axis, facing east
-                    goal[r] = np.arctan2(self._out_y(k) - pose[r, 1], 0.3) - pose[r, 2]
-                    speed[r] = 0.0  # it waits where it found the repository: clear of the U-turn
-                continue
-            if s in (INB, RETURN):  # light attraction + obstacle avoidance, west on the north lane
-                if white[r]:
-                    self.seen_white[r] = True
-                end = (grey[r] < 0.125 and self.seen_white[r]) or 0.375 < grey[r] < 0.75
-                if inside[r] and end:
-                    closed = grey[r] < 0.125
-                    self._anchor(r, odom, (p["lanes_x"], self._in_y(k), np.pi))
-                    if closed:
-                        self.closed[r, k] = True
-                    release[r] = bool(obs.holding[r])
-                    self._decide(r, t, pose[r], k)
-                    speed[r] = 0.0
-                    continue
-                seen = light_strength[r] > 1e-3
-                goal[r] = light_bearing[r] if seen else np.pi - pose[r, 2]
-                if not self.seen_white[r] and pose[r, 0] > self._lanes_end(k) - 0.3:
-                    # from the U-turn into the north lane's mouth, on its axis (the map)
-                    gx, gy = self._lanes_end(k) - 0.5 - pose[r, 0], self._in_y(k) - pose[r, 1]
-                    goal[r] = np.arctan2(gy, gx) - pose[r, 2]
-                    avoid[r] = False
-                if not self.seen_white[r] and white[r]:  # off the repository floor: the north lane
-                    self._anchor(r, odom, (self._lanes_end(k) - 0.07, self._in_y(k), pose[r, 2]))
-                lane[r] = self.seen_white[r]
-                if lane[r]:
-                    self._on_lane(r, odom, pose, self._in_y(k), light_bearing[r], light_strength[r])
-        bearing = wrap(goal)
+        if s in (TO_TRACK, TO_BAY, TURN_FULL, TURN_EMPTY):
+            c.goal[r] = np.arctan2(dy, dx) - pose[r, 2]
+            return True
+        return False
+
+    def _back_up(self, r: int, c: _Tick, k: int) -> bool:
+        """Backing out of a lane mouth it must not enter, or finding itself on one. True: done."""
+        s, t = self.state[r], c.t
+        if s == BACK_UP:  # out of a lane mouth it must not enter, then try again
+            c.speed[r] = 0.0
+            if t >= self.back_until[r]:
+                self.state[r] = self.after[r]
+                self.seen_white[r] = False
+            else:
+                c.backing[r] = True
+            return True
+        near_production = c.pose[r, 0] < self.params["lanes_x"] + 2.0 if k >= 0 else True
+        if c.no_entry[r] and ((s == OUT and near_production) or (s in (INB, RETURN) and not near_production)):
+            self.after[r], self.state[r] = s, BACK_UP
+            self.back_until[r] = t + 3.0
+            c.backing[r] = True
+            return True
+        return False
+
+    def _out(self, r: int, c: _Tick, k: int) -> bool:
+        """Light repulsion + obstacle avoidance, east on the south lane, until the repository's
+        floor (then FETCH: False) or a closed repository. True: done this tick."""
+        p, pose, grey = self.params, c.pose, c.grey
+        if c.white[r] and pose[r, 0] > p["lanes_x"] + 0.1:
+            self.seen_white[r] = True
+        if c.inside[r] and (0.125 < grey[r] < 0.375 or (grey[r] < 0.125 and self.seen_white[r])):
+            if grey[r] < 0.125:  # the repository is closed: the task has ended
+                self.closed[r, k] = True
+                self._anchor(r, c.odom, (self._lanes_end(k), self._out_y(k), 0.0))
+                self._arc(r, np.pi, RETURN)
+                return True
+            self._anchor(r, c.odom, (self._lanes_end(k), self._out_y(k), c.pose[r, 2]))
+            self.state[r] = FETCH
+            return False
+        if not self.seen_white[r]:  # still in the production area: to the south lane
+            tx = p["lanes_x"] - 0.1 if pose[r, 0] < p["lanes_x"] - 0.15 else p["lanes_x"] + 0.3
+            gx, gy = tx - pose[r, 0], self._out_y(k) - pose[r, 1]
+            c.goal[r] = np.arctan2(gy, gx) - pose[r, 2]
+            return True
+        seen = c.light_strength[r] > 1e-3
+        c.goal[r] = c.light_bearing[r] + np.pi if seen else -pose[r, 2]
+        c.lane[r] = True
+        self._on_lane(r, c.odom, pose, self._out_y(k), c.light_bearing[r], c.light_strength[r])
+        return True
+
+    def _fetch(self, r: int, c: _Tick, k: int) -> None:
+        """In the object repository: the object's blob, then grip (and the U-turn)."""
+        p, pose, obs = self.params, c.pose, c.obs
+        if obs.holding[r]:  # the object was on the pick spot: that fixes the position
+            cs, sn = np.cos(pose[r, 2]), np.sin(pose[r, 2])
+            x = self._lanes_end(k) + p["pick_offset"] - 0.16 * cs
+            self._anchor(r, c.odom, (x, self._out_y(k) - 0.16 * sn, pose[r, 2]))
+            self._arc(r, np.pi, INB)
+            c.goal[r], c.speed[r] = 0.0, 0.0
+            return
+        if c.inside[r] and c.grey[r] < 0.125:
+            self.closed[r, k] = True
+            self._arc(r, np.pi, RETURN)
+            return
+        b = obs.blobs
+        # the object on the pick spot (where the map has it), not one another robot carries
+        dist = np.where(b.valid[r], b.distance[r], 9.0)
+        ang = pose[r, 2] + b.bearing[r]
+        bx = pose[r, 0] + dist * np.cos(ang) - self._lanes_end(k) - p["pick_offset"]
+        by = pose[r, 1] + dist * np.sin(ang) - self._out_y(k)
+        objs = b.valid[r] & (b.colour[r, :, 2] > 0.5) & (b.colour[r, :, 0] < 0.5) & (np.hypot(bx, by) < 0.35)
+        if self._robot_in_repository(r, c, k):  # one robot at a time in the repository
+            c.goal[r], c.speed[r] = 0.0, 0.0
+            return
+        if np.any(objs):
+            i = int(np.flatnonzero(objs)[0])
+            c.avoid[r] = b.distance[r, i] > 0.3
+            c.goal[r] = b.bearing[r, i]
+            c.speed[r] = min(p["speed"], 0.5 * max(b.distance[r, i] - 0.1, 0.0) + 0.02)
+            c.grip[r] = b.distance[r, i] < 0.2
+        else:  # not there yet (being replenished): wait on the lane's axis, facing east
+            c.goal[r] = np.arctan2(self._out_y(k) - pose[r, 1], 0.3) - pose[r, 2]
+            c.speed[r] = 0.0  # it waits where it found the repository: clear of the U-turn
+
+    def _robot_in_repository(self, r: int, c: _Tick, k: int) -> bool:
+        """Traffic rule at the object repository (one robot at a time in it): a robot that has just
+        come in from the south lane waits at its threshold (``repository_wait`` m in) while its
+        camera shows another robot's LED ring ahead (within 75 degrees: one at the pick spot or
+        in its U-turn); the robot leaving on the north lane drops out of that cone abeam of it."""
+        b = c.obs.blobs
+        ring = b.valid[r] & (np.abs(b.colour[r] - GREEN).max(axis=1) < 0.1)
+        ahead = ring & (np.abs(b.bearing[r]) < np.radians(75))
+        if not np.any(ahead):
+            return False
+        return bool(c.pose[r, 0] < self._lanes_end(k) + self.params["repository_wait"] + 0.1)
+
+    def _inbound(self, r: int, c: _Tick, k: int) -> None:
+        """Light attraction + obstacle avoidance, west on the north lane, until the production
+        area's floor: release the object there and decide what next."""
+        p, pose, grey, white = self.params, c.pose, c.grey, c.white
+        if white[r]:
+            self.seen_white[r] = True
+        end = (grey[r] < 0.125 and self.seen_white[r]) or 0.375 < grey[r] < 0.75
+        if c.inside[r] and end:
+            closed = grey[r] < 0.125
+            self._anchor(r, c.odom, (p["lanes_x"], self._in_y(k), pose[r, 2]))
+            if closed:
+                self.closed[r, k] = True
+            c.release[r] = bool(c.obs.holding[r])
+            self._decide(r, c.t, pose[r], k)
+            c.speed[r] = 0.0
+            return
+        seen = c.light_strength[r] > 1e-3
+        c.goal[r] = c.light_bearing[r] if seen else np.pi - pose[r, 2]
+        if not self.seen_white[r] and pose[r, 0] > self._lanes_end(k) - 0.3:
+            # from the U-turn into the north lane's mouth, on its axis (the map)
+            gx, gy = self._lanes_end(k) - 0.5 - pose[r, 0], self._in_y(k) - pose[r, 1]
+            c.goal[r] = np.arctan2(gy, gx) - pose[r, 2]
+            c.avoid[r] = False
+        if not self.seen_white[r] and white[r]:  # off the repository floor: the north lane
+            self._anchor(r, c.odom, (self._lanes_end(k) - 0.07, self._in_y(k), pose[r, 2]))
+        c.lane[r] = self.seen_white[r]
+        if c.lane[r]:
+            self._on_lane(r, c.odom, pose, self._in_y(k), c.light_bearing[r], c.light_strength[r])
+
+    def _command(self, obs: Observation, c: _Tick) -> Command:
+        """Track speeds from the goal bearings (obstacle avoidance; lateral only on the lanes),
+        the U-turn arcs and backing up; the gripper and the LED ring."""
+        p, n, speed = self.params, self.n, c.speed
+        bearing = wrap(c.goal)
         with_oa = goal_with_avoidance(bearing, obs, self.robot)
+        lane = c.lane
         if np.any(lane):
             # on a one-robot-wide lane only the walls beside steer; a robot ahead is waited for
             ahead = np.abs(self.robot.proximity_angles) < np.radians(50)
             side = np.where(ahead[None, :], self.robot.proximity_range, obs.proximity)
             rng_ir = self.robot.proximity_range
             lateral = _goal_with_avoidance(
-                np.ascontiguousarray(bearing), np.ascontiguousarray(side), self.robot.ir_dir, rng_ir, 2.0
+                np.ascontiguousarray(bearing),
+                np.ascontiguousarray(side),
+                self.robot.ir_dir,
+                rng_ir,
+                float(p["lane_avoid"]),
             )
             with_oa = np.where(lane, lateral, with_oa)
             # a robot ahead: its lit LED ring in the camera, close and in front (walls show none)
@@ -397,16 +513,16 @@ class KhalufTransport(Controller):
             close = (b.distance < 0.3) & (np.abs(b.bearing) < np.radians(35))
             robot_ahead = b.valid & (b.colour[:, :, 1] > 0.5) & close
             speed = np.where(lane & robot_ahead.any(axis=1), 0.0, speed)
-        bearing = np.where(avoid, with_oa, bearing)
+        bearing = np.where(c.avoid, with_oa, bearing)
         left, right = steer(bearing, speed)
         # the U-turn arcs: radius band/4 (the tracks' speeds v (1 -+ b / (2 R)))
         ratio = self.robot.wheel_separation / (2 * p["band"] / 4)
-        left = np.where(arc, p["speed"] * (1 - ratio) * 0.6, left)
-        right = np.where(arc, p["speed"] * (1 + ratio) * 0.6, right)
-        left = np.where(backing, -0.5 * p["speed"], left)
-        right = np.where(backing, -0.5 * p["speed"], right)
-        leds = np.tile([0.0, 1.0, 0.0], (n, 1))  # green ring: what other robots' cameras see
-        return Command(left=left, right=right, grip=grip, release=release, leds=leds)
+        left = np.where(c.arc, p["speed"] * (1 - ratio) * 0.6, left)
+        right = np.where(c.arc, p["speed"] * (1 + ratio) * 0.6, right)
+        left = np.where(c.backing, -0.5 * p["speed"], left)
+        right = np.where(c.backing, -0.5 * p["speed"], right)
+        leds = np.tile(GREEN, (n, 1))  # green ring: what other robots' cameras see
+        return Command(left=left, right=right, grip=c.grip, release=c.release, leds=leds)
 
     def _arc(self, r: int, target_yaw: float, after: int) -> None:
         """A left U-turn of radius band/4 (from one lane's axis to the other's) until the heading
@@ -421,7 +537,8 @@ class KhalufTransport(Controller):
         yaw = pose[r, 2]
         k = self.task[r]
         if light_strength > 0.02:
-            yaw = np.arctan2(self._in_y(k) - lane_y, self.params["lanes_x"] - 0.55 - pose[r, 0]) - light_bearing
+            measured = np.arctan2(self._in_y(k) - lane_y, self.params["lanes_x"] - 0.55 - pose[r, 0]) - light_bearing
+            yaw = wrap(yaw + self.params["light_gain"] * wrap(measured - yaw))
         self._anchor(r, odom, (pose[r, 0], lane_y, yaw))
         pose[r, 1], pose[r, 2] = lane_y, yaw
 

@@ -71,3 +71,29 @@ def test_robot_not_needed_stays_in_the_repository():
     world.run(20.0)
     assert np.all(world.reported("task", 9) == 0)
     assert np.linalg.norm(world.poses()[:, :2] - start[:, :2], axis=1).min() > 0.5
+
+
+def test_robots_sharing_a_loop_take_turns_at_the_object_repository():
+    # four robots on T1's loop (12 m) meet at the object repository's mouth and in the production
+    # area at every trip: the repository's traffic rule (one robot in it at a time, the next one
+    # waiting on its threshold) keeps them from pushing each other, so the odometry that guides
+    # the U-turns stays right (its map pose within 0.2 m of the truth) and each robot delivers
+    # three objects in 900 s (one trip alone: about 220 s, the first from the bay)
+    world = _world(
+        "swarm.0.count=4",
+        "swarm.0.params.only_task=0",
+        "scenario.deadlines=[1e9, 1e9, 1e9]",
+        "scenario.sizes=[1000, 1000, 1000]",
+    )
+    group, ctrl = world.groups[0], world.groups[0].controller
+    worst = 0.0
+    for _ in range(round(900.0 / world.control_period)):
+        world.tick()
+        estimate = ctrl._pose(group.last_obs.odometry)[:, :2]
+        worst = max(worst, float(np.linalg.norm(estimate - world.group_poses(group)[:, :2], axis=1).max()))
+    per_robot = {}
+    for e in world.events:
+        if e["kind"] == "delivery":
+            per_robot[e["robot"]] = per_robot.get(e["robot"], 0) + 1
+    assert worst < 0.2
+    assert len(per_robot) == 4 and min(per_robot.values()) >= 3, per_robot

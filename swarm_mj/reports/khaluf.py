@@ -167,11 +167,15 @@ def _section_single(results: Path, study: Path) -> tuple[list[str], dict[str, tu
         measured[fid] = (np.array(mus), np.array(sds))
     lines.append("")
     lines += [
-        "Our robots' times are nearly deterministic on one-robot-wide lanes (sigma under 1.5 % of mu); "
+        "Our robots' times are nearly deterministic on one-robot-wide lanes (sigma under 0.5 % of mu); "
         "the paper's sigma is 19-24 % of mu, which its ARGoS set-up (not described) must have produced, "
-        "e.g. by wider tracks, noisier behaviours or a random search at the repository. Full fidelity is "
-        "faster than fast by about 20 % on every track (not explained yet: the planar level's drive or "
-        "the steering in the lanes behave differently); with the fast numbers N_opt sums to more than N = 20.",
+        "e.g. by wider tracks, noisier behaviours or a random search at the repository. Fast and full "
+        "fidelity agree within 1 %. (They differed by 20 % until the lane keeping was retuned: the "
+        "lateral wall repulsion on the lanes had weight 2.0, which at the fast level, whose planar joints "
+        "turn exactly as commanded, drove a limit cycle, the robot weaving +-15 degrees between the lane's "
+        "walls every 2 s and its proportional steering slowing one track at each swing (mean track speed "
+        "0.083 m/s of 0.125); the full level's track contacts slip and damp that loop (+-4 degrees, "
+        "0.109 m/s). Weight 0.5 removes the weave at both levels.)",
         "",
         "### The plan on the measured numbers (Eqs. 4-13, sizes 70/90/110, deadlines 30000/50000/90000)",
         "",
@@ -243,18 +247,32 @@ def _section_swarm(results: Path, figures: Path) -> tuple[list[str], str]:
         "",
     ]
     frac = d.mean(axis=1) / np.array(PAPER["sizes"])
+    if series.exists():
+        lines += _occupancy_lines(pd.read_csv(series), results)
     if np.any(frac < 0.95):
         lines += [
-            "**The swarm falls far short of the sizes, unlike the paper's Fig. 8: deliveries stop after "
-            "about 1500 s.** Likely reason (seen in traces of single runs and in the video, not measured "
-            "per run): our robots jam. (1) In the robot repository every robot that changes arena passes "
-            "the same waypoints (x = 2.6 m, the mid-line of each arena's opening); a dozen robots gather "
-            "round them and block each other (the video shows such a cluster at T1's opening). (2) In the "
-            "object repositories and at the lane mouths collisions corrupt the odometry that guides the "
-            "U-turns; a robot then enters a lane the wrong way and meets robots head-on in a lane one "
-            "robot wide, or queues behind a robot that waits for the pick spot. The paper's tracks 'used "
-            "by only one robot at a time' avoid this; our loops let several robots share one, and our "
-            "repository has no traffic rule. Single robots (below) work reliably.",
+            "**The swarm falls short of the sizes** ("
+            + ", ".join(f"{k} by {100 * (1 - f):.0f} %" for k, f in zip(TASKS, frac, strict=True))
+            + " of the size, mean over seeds). "
+            "Deliveries no longer stop: until this revision they stopped after about 1500 s (7.5, 9.5 "
+            "and 7.8 objects, 6 seeds), because robots jammed in the object repositories. A robot that "
+            "waited at the pick spot was pushed by the next one arriving and by the one U-turning "
+            "there; odometry integrates the commanded track speeds, so every push corrupted the map pose "
+            "(errors of 0.6-10 m in traces), the U-turn then put robots into the wrong lane mouth, where "
+            "they backed out and retried for ever, and the queue behind them filled the lane back into "
+            "the production area and the robot repository. The fix is a traffic rule (one robot in an "
+            "object repository at a time: the next waits on its threshold while its camera shows another "
+            "robot's LED ring ahead) and a heading estimate that collisions and one noisy light reading "
+            "cannot throw: the light's bearing corrects the odometry's heading by a tenth a tick instead "
+            "of replacing it, and the anchors at the lane ends keep the heading. Robots now transport at "
+            "about 90 % of their single-robot rate (table above). What is left is the allocation: "
+            "(1) T1, as the paper says of its own T1, gets fewer robots than planned, because robots "
+            "redraw after each object and a T1 trip is the shortest: a task's share of the working "
+            "robots is P_i t_i / sum P_j t_j (t: trip time), 0.21 for T1, i.e. about 4.2 of the planned 6; our "
+            "trips differ more (220, 304, 399 s) than the paper's (224, 330, 448 s). (2) In the last "
+            "period only a few robots work on T3: a robot that draws 'not needed' (0.65 per draw) waits "
+            "until the next period starts, and after the last period none starts, so the robots on T3 "
+            "thin out with every delivery.",
             "",
         ]
     if np.all(frac >= 0.95):
@@ -264,6 +282,36 @@ def _section_swarm(results: Path, figures: Path) -> tuple[list[str], str]:
     else:
         status = "not"
     return lines, status
+
+
+def _occupancy_lines(s: pd.DataFrame, results: Path) -> list[str]:
+    """Robots per task while it is active and objects per robot-trip time, against the plan."""
+    single = results / "single_robot.csv.gz"
+    if not single.exists():
+        return []
+    t = pd.read_csv(single)
+    trip = {k: float(t[(t.task == k) & (t.fidelity == "fast")].trip_mean_s.mean()) for k in TASKS}
+    lines = [
+        "Robots per task (time mean while the task is active, over seeds) and the transport rate against "
+        "the single robot's (delivered objects / (robots x active time / fast single-robot trip time)):",
+        "",
+        "| task | stretch | robots, planned (N_i(pi_j)) | robots, ours | delivered | rate vs single robot |",
+        "|---|---|---|---|---|---|",
+    ]
+    planned = {("T1", 0): 6, ("T2", 0): 7, ("T3", 0): 7, ("T3", 5000): 7}
+    stretches = [("T1", 0, 3000), ("T2", 0, 5000), ("T3", 0, 5000), ("T3", 5000, 9000)]
+    for k, a, b in stretches:
+        g = s[(s.t > a) & (s.t <= b)]
+        act = g[g[f"delivered_{k}"] < PAPER["sizes"][TASKS.index(k)]]  # not done yet
+        robots = act.groupby("seed")[f"robots_{k}"].mean()
+        dur = act.groupby("seed").t.max() - a
+        d1 = g.groupby("seed")[f"delivered_{k}"].max()
+        d0 = s[s.t <= a].groupby("seed")[f"delivered_{k}"].max() if a > 0 else 0 * d1
+        rate = ((d1 - d0) / (robots * dur / trip[k])).mean()
+        lines.append(
+            f"| {k} | {a}-{b} s | {planned[(k, a)]} | {robots.mean():.1f} | {(d1 - d0).mean():.1f} | {rate:.2f} |"
+        )
+    return lines + [""]
 
 
 def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
@@ -308,7 +356,9 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
         "- **Track layout** (the paper: 'each track can be used by only one robot at a time'): each arena is a "
         "loop of two lanes 0.3 m between walls (a foot-bot is 0.17 m wide: robots neither pass nor meet "
         "head-on); fetch on the south lane, transport on the north lane, a U-turn at each end; "
-        "drawn in `robotic.toml`. Several robots may be on one loop, one behind the other.",
+        "drawn in `robotic.toml`. Several robots may be on one loop, one behind the other (a robot "
+        "waits while its camera shows another's LED ring close ahead on the lane), and one at a time in "
+        "an object repository (the next waits on its threshold while it sees a robot ahead).",
         "- **Finding the task's track**: a map in the robot's parameters, followed by odometry in the robot "
         "repository and re-anchored at landmarks (its bay, the floor of each production area and "
         "repository, the lane's axis, the light's direction on the lanes).",
