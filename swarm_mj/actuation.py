@@ -14,11 +14,6 @@ from swarm_mj import odometry
 from swarm_mj.control import GRIP_NONE, Command, RobotType
 from swarm_mj.fidelity import Drive
 
-#: Colour of an LED ring whose LEDs are off (RGBA).
-RING_OFF = np.array([0.9, 0.9, 0.9, 0.3])
-#: Alpha of a lit ring: the translucent ring glows in the LEDs' colour in renders.
-RING_LIT_ALPHA = 0.85
-
 
 def clip_speeds(speed: np.ndarray, max_speed: float) -> np.ndarray:
     """Track speeds clipped to [-max_speed, max_speed], m/s."""
@@ -53,7 +48,7 @@ class Actuators:
     Args:
         rtype: the group's robot type (speed limit, wheel separation).
         drive: the fidelity level's drive of the group's robots.
-        led_geoms: (n, n_leds) geom ids of the ring LEDs; ring_geoms: (n,) the translucent rings.
+        n: robots in the group.
         drift_sigma: Rayleigh sigma of mu; drift_mu: a fixed mu instead (calibration), or None.
         rng: the group's drift stream.
         period: the control period, s (odometry integrates over it).
@@ -63,25 +58,23 @@ class Actuators:
         self,
         rtype: RobotType,
         drive: Drive,
-        led_geoms: np.ndarray,
-        ring_geoms: np.ndarray,
+        n: int,
         drift_sigma: float,
         drift_mu: float | None,
         rng: np.random.Generator,
         period: float,
     ):
         self.rtype, self.drive = rtype, drive
-        self.led_geoms, self.ring_geoms = led_geoms, ring_geoms
         self.drift_sigma, self.drift_mu = drift_sigma, drift_mu
         self.rng = rng
         self.period = period
-        n = len(ring_geoms)
         self.mu = np.zeros(n)  # (n,) drift mu_noise
         self.odometry = np.zeros((n, 3))  # (n, 3) x, y (m), yaw (rad): the robot's own estimate
         #: (n, 3) world pose where each robot's odometry frame starts (its pose at the last reset);
         #: the world keeps it, for recordings (controllers never see it)
         self.odometry_origin = np.zeros((n, 3))
-        self.led_rgb = np.zeros((n, 3))  # (n, 3) ring colour, RGB in [0, 1]; all zero: off
+        #: (n, 3) ring colour, RGB in [0, 1]; all zero: off (renders show it: ``swarm_mj.scene``)
+        self.led_rgb = np.zeros((n, 3))
         self.left = np.zeros(n)  # (n,) commanded (clipped) track speeds of the last tick, m/s
         self.right = np.zeros(n)
         self.grip_result = np.full(n, GRIP_NONE, dtype=np.int8)  # the gripper's last outcome
@@ -94,8 +87,6 @@ class Actuators:
         self.grip_result = np.full(n, GRIP_NONE, dtype=np.int8)
         self.led_rgb = np.zeros((n, 3))
         self.left, self.right = np.zeros(n), np.zeros(n)
-        model.geom_rgba[self.led_geoms, :3] = 0.0
-        model.geom_rgba[self.ring_geoms] = RING_OFF
         self.drive.stop(model, data)
 
     def resample_mu(self, rows: np.ndarray) -> None:
@@ -105,23 +96,15 @@ class Actuators:
         else:
             self.mu[rows] = sample_mu(self.rng, self.drift_sigma, len(rows))
 
-    def set_leds(self, model: mujoco.MjModel, leds: np.ndarray) -> None:
-        """Colour every robot's ring (leds (n, 3) or (3,) RGB); the model's LED geoms show it."""
-        if np.array_equal(leds, self.led_rgb):
-            return
-        n = len(self.led_rgb)
-        self.led_rgb[:] = np.broadcast_to(leds, (n, 3))
-        model.geom_rgba[self.led_geoms, :3] = self.led_rgb[:, None, :]
-        lit = self.led_rgb.max(axis=1) > 0
-        model.geom_rgba[self.ring_geoms] = np.where(
-            lit[:, None], np.column_stack([self.led_rgb, np.full(n, RING_LIT_ALPHA)]), RING_OFF
-        )
+    def set_leds(self, leds: np.ndarray) -> None:
+        """Colour every robot's ring (leds (n, 3) or (3,) RGB)."""
+        self.led_rgb[:] = np.broadcast_to(leds, self.led_rgb.shape)
 
     def apply(self, model: mujoco.MjModel, data: mujoco.MjData, cmd: Command) -> None:
         """LEDs, odometry reset, then the track speeds: clipped, integrated by odometry as
         commanded, perturbed by drift, written to the drive."""
         if cmd.leds is not None:
-            self.set_leds(model, cmd.leds)
+            self.set_leds(cmd.leds)
         if cmd.odometry_reset is not None and np.any(cmd.odometry_reset):
             self.odometry[np.asarray(cmd.odometry_reset, bool)] = 0.0
         vmax = self.rtype.max_speed

@@ -5,10 +5,12 @@ The arena builds its spec (``swarm_mj.arena``); objects and robots attach themse
 gripper weld; the compiled model's ids are then looked up once per group.
 
 The physics model is compiled from a copy of that spec without what mj_step would place every
-step for nobody: the robots' sensor sites and their rangefinders (the sensor layer casts from
-the robot type's sensor layout; MuJoCo's sensors are off in the step). That is a quarter of a
-fast foot-bot step, with the same trajectories bit for bit. The full spec stays with the world
-(``Assembly.spec``) for MuJoCo's own rangefinders (``sensors.proximity_mujoco``). The controllers and
+step for nobody: the robots' geoms that only render, their sensor sites and rangefinders (the
+sensor layer casts from the robot type's sensor layout; MuJoCo's sensors are off in the step).
+That is a third of a fast foot-bot step, with the same trajectories bit for bit. The full spec
+stays with the world (``Assembly.spec``) for renders and MuJoCo's own rangefinders: the world's
+``Scene`` (``swarm_mj.scene``). In the physics model the robots' collision hulls are put in the
+visible geom group, so a viewer of the physics model (dm_control's) still shows the robots. The controllers and
 the scenario are the classes the configuration resolved when the file was read.
 """
 
@@ -21,7 +23,7 @@ import numpy as np
 
 from swarm_mj import mujoco_log, seeding
 from swarm_mj.actuation import Actuators
-from swarm_mj.arena import ArenaLayout, build_arena
+from swarm_mj.arena import BODY_BIT, ArenaLayout, build_arena
 from swarm_mj.bodies import Group, Objects
 from swarm_mj.config import Config, SwarmConfig
 from swarm_mj.gripper import Grippers
@@ -103,10 +105,14 @@ def build(config: Config, seed: int) -> Assembly:
 PHYSICS_SITES = ("gripper",)
 
 
+#: Geom group of the robots' collision hulls in the physics model (visible by default).
+HULL_GROUP = 2
+
+
 def physics_spec(spec: mujoco.MjSpec, robots: list[str]) -> mujoco.MjSpec:
-    """A copy of the world's ``spec`` without the robots' (attach prefixes ``robots``) sites other
-    than ``PHYSICS_SITES`` and without any MJCF sensor: the same bodies, joints, geoms and ids of
-    each, so states and drives carry over between the two compiled models."""
+    """A copy of the world's ``spec`` without the robots' (attach prefixes ``robots``) geoms that
+    collide with nothing, their sites other than ``PHYSICS_SITES`` and any MJCF sensor: the same
+    bodies and joints, so states carry over between the two compiled models."""
     lean = spec.copy()
     for sensor in list(lean.sensors):
         lean.delete(sensor)
@@ -114,6 +120,11 @@ def physics_spec(spec: mujoco.MjSpec, robots: list[str]) -> mujoco.MjSpec:
     for site in list(lean.sites):
         if site.name.startswith(prefixes) and site.name.split("/")[-1] not in PHYSICS_SITES:
             lean.delete(site)
+    for geom in list(lean.geoms):
+        if geom.name.startswith(prefixes) and geom.contype == 0 and geom.conaffinity == 0:
+            lean.delete(geom)
+        elif geom.name.startswith(prefixes) and geom.contype & BODY_BIT:
+            geom.group = HULL_GROUP
     return lean
 
 
@@ -219,7 +230,6 @@ def _group(
     rtype, level, period = robot_type(sw.robot), sw.level, config.run.control_period
     body = np.array([model.body(f"{n}/{rtype.root}").id for n in names], dtype=int)
     qpos_adr, dof_adr = _joint_adr(model, body)
-    leds = np.array([[model.geom(f"{n}/led_{k:02d}").id for k in range(rtype.n_leds)] for n in names], dtype=int)
     return Group(
         index=gi,
         label=sw.label,
@@ -243,8 +253,7 @@ def _group(
         actuators=Actuators(
             rtype,
             level.drive(model, rtype, names, period),
-            leds,
-            np.array([model.geom(f"{n}/turret").id for n in names], dtype=int),
+            len(names),
             sw.drift_sigma,
             sw.drift_mu,
             seeding.stream(seed, f"drift/{gi}"),

@@ -36,18 +36,20 @@ class FrameRenderer:
         self, world: World, size: tuple[int, int] = (640, 480), follow: str | None = None, fancy: bool = False
     ):
         self.world = world
+        self.scene = world.scene
+        model = self.scene.model
         width, height = size
-        vis = world.model.vis
+        vis = model.vis
         vis.global_.offwidth = max(vis.global_.offwidth, width)
         vis.global_.offheight = max(vis.global_.offheight, height)
         if not fancy:
             vis.quality.offsamples = 0
-        self.renderer = mujoco.Renderer(world.model, height, width)
+        self.renderer = mujoco.Renderer(model, height, width)
         self.fancy = fancy
         if follow is None:
             # the arena's own camera, raised or lowered so that the arena fills this frame's aspect
             self.camera: mujoco.MjvCamera | str = OVERHEAD_CAMERA
-            cam = world.model.camera(OVERHEAD_CAMERA)
+            cam = model.camera(OVERHEAD_CAMERA)
             w, h = world.layout.size
             half = np.tan(np.radians(cam.fovy[0] / 2))
             cam.pos[2] = FRAME_MARGIN * max(h / 2, w / 2 / (width / height)) / half
@@ -64,7 +66,8 @@ class FrameRenderer:
     def render(self) -> np.ndarray:
         """(height, width, 3) uint8 frame of the world now."""
         r = self.renderer
-        r.update_scene(self.world.data, camera=self.camera)
+        self.scene.sync()
+        r.update_scene(self.scene.data, camera=self.camera)
         if not self.fancy:
             for flag in (
                 mujoco.mjtRndFlag.mjRND_SHADOW,

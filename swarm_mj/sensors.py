@@ -273,15 +273,17 @@ def proximity_mujoco(world, group) -> np.ndarray:
     """The proximity readings of ``group`` from the MJCF's rangefinder sensors (MuJoCo's own rays),
     without noise: (n, n_ir), m; kept for cross-checking the compiled casts (swarm_mj.geometry).
 
-    The world's physics model has no rangefinders (``builder.physics_spec``): its full spec is
-    compiled here (same bodies and joints), posed from the world's state and its position sensors
-    evaluated once."""
-    model = world.spec.compile()
-    data = mujoco.MjData(model)
-    data.qpos[:] = world.data.qpos
-    model.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
-    mujoco.mj_kinematics(model, data)
-    mujoco.mj_sensorPos(model, data)
+    The physics model has no rangefinders (``builder.physics_spec``): they are evaluated once on
+    the world's scene (the full model, ``swarm_mj.scene``) posed from the world's state."""
+    scene = world.scene
+    scene.sync()
+    model, data = scene.model, scene.data
+    saved = model.opt.disableflags
+    model.opt.disableflags = saved & ~int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+    try:
+        mujoco.mj_sensorPos(model, data)
+    finally:
+        model.opt.disableflags = saved
     ids = np.array([[model.sensor(f"{n}/ir_{k:02d}").id for k in range(group.rtype.n_proximity)] for n in group.names])
     raw = data.sensordata[model.sensor_adr[ids]]
     cutoff = group.rtype.proximity_range

@@ -24,6 +24,7 @@ from swarm_mj.config import Config
 from swarm_mj.control import GRIP_NONE, GRIP_OK, Command, Controller, Observation
 from swarm_mj.geometry import Shapes
 from swarm_mj.physics_check import check_step
+from swarm_mj.scene import Scene
 
 
 class World:
@@ -94,6 +95,11 @@ class World:
         mujoco.mj_kinematics(m, d)  # body positions after the scenario's placements (renders at t = 0)
         for g in self.groups:  # odometry starts where the robots stand now
             g.actuators.odometry_origin = self.group_poses(g)
+
+    @functools.cached_property
+    def scene(self) -> Scene:
+        """The world as it looks (the full model, for renders): ``scene.sync()`` poses it."""
+        return Scene(self)
 
     # --- world truth ---------------------------------------------------------------------------
 

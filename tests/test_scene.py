@@ -1,0 +1,59 @@
+"""The physics model without what only renders, and the scene that renders it: the same bodies,
+posed from the physics, showing the LED rings, zones and lights."""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import mujoco
+import numpy as np
+import pytest
+from conftest import ROBOT_FIDELITY, make_world
+
+from swarm_mj.render import FrameRenderer
+
+
+@pytest.mark.parametrize("robot,fidelity", ROBOT_FIDELITY)
+def test_the_physics_model_keeps_only_what_collides_and_the_scene_has_everything(robot, fidelity):
+    world = make_world(robot=robot, fidelity=fidelity, poses=[[1.0, 2.5, 0.0], [2.0, 2.5, 1.0]])
+    m, s = world.model, world.scene.model
+    names = [n for g in world.groups for n in g.names]
+    robot_geoms = [i for i in range(m.ngeom) if m.geom(i).name.startswith(tuple(f"{n}/" for n in names))]
+    assert robot_geoms and all(m.geom_contype[i] or m.geom_conaffinity[i] for i in robot_geoms)
+    assert [m.site(i).name.split("/")[-1] for i in range(m.nsite) if m.site(i).name.startswith(names[0])] == [
+        "gripper"
+    ]
+    assert m.nsensor == 0 and s.nsensor == 2 * world.groups[0].rtype.n_proximity
+    assert s.ngeom > m.ngeom and s.nsite > m.nsite and (s.nq, s.nbody) == (m.nq, m.nbody)
+
+
+def test_the_scene_follows_the_physics():
+    world = make_world(robot="footbot", fidelity="full", params={"left": 0.1, "right": 0.15})
+    world.run(2.0)
+    world.scene.sync()
+    mujoco.mj_kinematics(world.model, world.data)  # mj_step leaves xpos at the step's start
+    np.testing.assert_array_equal(world.scene.data.xpos, world.data.xpos)
+    np.testing.assert_array_equal(world.scene.data.xquat, world.data.xquat)
+
+
+def _red_pixels(frame: np.ndarray) -> int:
+    r, g, b = (frame[..., k].astype(int) for k in range(3))
+    return int(((r > 150) & (g < 80) & (b < 80)).sum())
+
+
+def test_a_render_shows_the_rings_the_actuators_lit():
+    """LED colours live in the actuators' state; the scene puts them on the rendered rings."""
+    world = make_world(robot="footbot", fidelity="fast", size=(1.0, 1.0), poses=[[0.5, 0.5, 0.0]])
+    frames = FrameRenderer(world, size=(160, 120))
+    try:
+        dark = _red_pixels(frames.render())
+        world.groups[0].actuators.set_leds(np.array([1.0, 0.0, 0.0]))
+        lit = _red_pixels(frames.render())
+        world.groups[0].actuators.set_leds(np.zeros(3))
+        off = _red_pixels(frames.render())
+    finally:
+        frames.close()
+    assert dark == 0 and off == 0
+    assert lit > 20, lit
