@@ -4,13 +4,13 @@ The arena builds its spec (``swarm_mj.arena``); objects and robots attach themse
 (``swarm_mj.robots``), each robot at its group's fidelity level (``swarm_mj.fidelity``) with its
 gripper weld; the compiled model's ids are then looked up once per group.
 
-The physics model is compiled from a copy of that spec without what mj_step would place every
-step for nobody: the robots' geoms that only render, their sensor sites and rangefinders (the
+The robots attach without what mj_step would place every step for nobody (``robots.robot_spec``
+with ``physics_only``): their geoms that only render, their sensor sites and rangefinders (the
 sensor layer casts from the robot type's sensor layout; MuJoCo's sensors are off in the step).
-That is a third of a fast foot-bot step, with the same trajectories bit for bit. The full spec
-stays with the world (``Assembly.spec``) for renders and MuJoCo's own rangefinders: the world's
-``Scene`` (``swarm_mj.scene``). In the physics model the robots' collision hulls are put in the
-visible geom group, so a viewer of the physics model (dm_control's) still shows the robots. The controllers and
+That is a third of a fast foot-bot step, with the same trajectories bit for bit; the robots'
+collision hulls are in the visible geom group, so a viewer of the physics model (dm_control's)
+still shows them. ``scene_spec`` builds the same world whole (the same bodies and joints, in the
+same order), for renders and MuJoCo's own rangefinders (``swarm_mj.scene``). The controllers and
 the scenario are the classes the configuration resolved when the file was read.
 """
 
@@ -23,7 +23,7 @@ import numpy as np
 
 from swarm_mj import mujoco_log, seeding
 from swarm_mj.actuation import Actuators
-from swarm_mj.arena import BODY_BIT, ArenaLayout, build_arena
+from swarm_mj.arena import ArenaLayout, build_arena
 from swarm_mj.bodies import Group, Objects
 from swarm_mj.config import Config, SwarmConfig
 from swarm_mj.gripper import Grippers
@@ -44,7 +44,6 @@ class Assembly:
 
     model: mujoco.MjModel
     data: mujoco.MjData
-    spec: mujoco.MjSpec
     layout: ArenaLayout
     groups: list[Group]
     objects: Objects
@@ -67,7 +66,7 @@ def build(config: Config, seed: int) -> Assembly:
     obj_names, obj_kinds, obj_home = _attach_objects(spec, layout)
     start_poses, names = _attach_robots(spec, config, layout, obj_home, seed)
     try:
-        model = physics_spec(spec, [n for group in names for n in group]).compile()
+        model = spec.compile()
     except Exception as exc:
         raise ValueError(f"cannot compile the world: {exc}") from exc
     model.flg_surfacevel = 1
@@ -83,7 +82,6 @@ def build(config: Config, seed: int) -> Assembly:
     return Assembly(
         model=model,
         data=data,
-        spec=spec,
         layout=layout,
         groups=groups,
         objects=objects,
@@ -101,33 +99,6 @@ def build(config: Config, seed: int) -> Assembly:
     )
 
 
-#: The robots' sites the physics model keeps (the gripper's is where objects are held).
-PHYSICS_SITES = ("gripper",)
-
-
-#: Geom group of the robots' collision hulls in the physics model (visible by default).
-HULL_GROUP = 2
-
-
-def physics_spec(spec: mujoco.MjSpec, robots: list[str]) -> mujoco.MjSpec:
-    """A copy of the world's ``spec`` without the robots' (attach prefixes ``robots``) geoms that
-    collide with nothing, their sites other than ``PHYSICS_SITES`` and any MJCF sensor: the same
-    bodies and joints, so states carry over between the two compiled models."""
-    lean = spec.copy()
-    for sensor in list(lean.sensors):
-        lean.delete(sensor)
-    prefixes = tuple(f"{r}/" for r in robots)
-    for site in list(lean.sites):
-        if site.name.startswith(prefixes) and site.name.split("/")[-1] not in PHYSICS_SITES:
-            lean.delete(site)
-    for geom in list(lean.geoms):
-        if geom.name.startswith(prefixes) and geom.contype == 0 and geom.conaffinity == 0:
-            lean.delete(geom)
-        elif geom.name.startswith(prefixes) and geom.contype & BODY_BIT:
-            geom.group = HULL_GROUP
-    return lean
-
-
 def _attach_objects(spec: mujoco.MjSpec, layout: ArenaLayout) -> tuple[list[str], list[str], np.ndarray]:
     """The sources' objects: names, model kinds and home positions (M, 2)."""
     names, kinds, home = [], [], []
@@ -141,10 +112,30 @@ def _attach_objects(spec: mujoco.MjSpec, layout: ArenaLayout) -> tuple[list[str]
     return names, kinds, np.asarray(home, dtype=float).reshape(-1, 2)
 
 
+def scene_spec(config: Config) -> mujoco.MjSpec:
+    """The world of ``config`` whole, as it looks (``swarm_mj.scene``): the arena, objects and robots
+    of ``build`` in the same order, the robots with every geom, site and sensor of their models
+    (where they stand is the physics state's, copied in)."""
+    layout = config.arena.layout()
+    spec = build_arena(layout)
+    _attach_objects(spec, layout)
+    for sw in config.swarm:
+        rtype = robot_type(sw.robot)
+        for name in robot_names(sw):
+            attach_robot(spec, rtype, sw.level, name)
+    return spec
+
+
+def robot_names(sw: SwarmConfig) -> list[str]:
+    """The names (attach prefixes) of a swarm entry's robots."""
+    return [f"{sw.label}_{i:03d}" for i in range(sw.count)]
+
+
 def _attach_robots(
     spec: mujoco.MjSpec, config: Config, layout: ArenaLayout, obj_home: np.ndarray, seed: int
 ) -> tuple[list[np.ndarray], list[list[str]]]:
-    """Every group's robots, placed (world truth, from the run's placement stream) and attached."""
+    """Every group's robots, placed (world truth, from the run's placement stream) and attached
+    without what only renders."""
     rng = seeding.stream(seed, "placement")
     taken, taken_r = obj_home.copy(), [OBJECT_PLACEMENT_RADIUS] * len(obj_home)
     poses_per_group, names_per_group = [], []
@@ -159,9 +150,9 @@ def _attach_robots(
             )
         taken = np.vstack([taken, poses[:, :2]])
         taken_r += [rtype.body_radius] * sw.count
-        names = [f"{sw.label}_{i:03d}" for i in range(sw.count)]
+        names = robot_names(sw)
         for name in names:
-            attach_robot(spec, rtype, sw.level, name)
+            attach_robot(spec, rtype, sw.level, name, physics_only=True)
         poses_per_group.append(poses)
         names_per_group.append(names)
     return poses_per_group, names_per_group

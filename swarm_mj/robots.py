@@ -16,6 +16,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from swarm_mj.arena import BODY_BIT
 from swarm_mj.control import RobotType
 from swarm_mj.fidelity import Level
 
@@ -118,19 +119,40 @@ def robot_type(name: str) -> RobotType:
     )
 
 
-def robot_spec(name: str, level: Level) -> mujoco.MjSpec:
-    """A fresh spec of robot ``name`` at fidelity ``level``, ready to attach to an arena."""
+#: The robot's sites the physics keeps (the gripper's is where objects are held).
+PHYSICS_SITES = ("gripper",)
+#: Geom group of a robot's collision hull in the physics model (visible by default).
+HULL_GROUP = 2
+
+
+def robot_spec(name: str, level: Level, physics_only: bool = False) -> mujoco.MjSpec:
+    """A fresh spec of robot ``name`` at fidelity ``level``, ready to attach to an arena; with
+    ``physics_only``, without what only renders or cross-checks: geoms that collide with
+    nothing, sites other than ``PHYSICS_SITES`` and the MJCF sensors (the same bodies and
+    joints; its collision hull in the visible group ``HULL_GROUP``)."""
     rtype = robot_type(name)
     spec = load_spec(model_path(ROBOTS[name]))
     level.transform_spec(spec, rtype)
+    if physics_only:
+        for sensor in list(spec.sensors):
+            spec.delete(sensor)
+        for site in list(spec.sites):
+            if site.name not in PHYSICS_SITES:
+                spec.delete(site)
+        for geom in list(spec.geoms):
+            if geom.contype == 0 and geom.conaffinity == 0:
+                spec.delete(geom)
+            elif geom.contype & BODY_BIT:
+                geom.group = HULL_GROUP
     return spec
 
 
-def attach_robot(arena: mujoco.MjSpec, rtype: RobotType, level: Level, name: str) -> None:
-    """Attach robot ``name`` (its bodies prefixed ``name/``) and its gripper weld ``name/grip``
-    (robot body -> world, inactive until it grips: see ``swarm_mj.gripper``)."""
+def attach_robot(arena: mujoco.MjSpec, rtype: RobotType, level: Level, name: str, physics_only: bool = False) -> None:
+    """Attach robot ``name`` (its bodies prefixed ``name/``; ``physics_only``: see ``robot_spec``)
+    and its gripper weld ``name/grip`` (robot body -> world, inactive until it grips: see
+    ``swarm_mj.gripper``)."""
     frame = arena.worldbody.add_frame()
-    arena.attach(robot_spec(rtype.name, level), prefix=f"{name}/", frame=frame)
+    arena.attach(robot_spec(rtype.name, level, physics_only), prefix=f"{name}/", frame=frame)
     arena.add_equality(
         name=f"{name}/grip",
         type=mujoco.mjtEq.mjEQ_WELD,

@@ -1,9 +1,9 @@
 """The world as it looks: the full compiled model, posed from the physics for renders.
 
 The physics model (``World.model``) has no robot geom that only renders, and no sensor site or
-rangefinder (``builder.physics_spec``): mj_step would place each of them every step for nobody,
+rangefinder (``robots.robot_spec``): mj_step would place each of them every step for nobody,
 which is about a third of a fast foot-bot step. The ``Scene`` is the same world compiled with
-all of them (``World.spec``: the same bodies and joints, so the physics state carries over), and
+all of them (``builder.scene_spec``: the same bodies and joints, so the physics state carries over), and
 ``sync`` brings it to the world's present: the state (qpos), what the world shows (the robots'
 LED rings, the floor zones, the lights on or off), then kinematics. Renders, videos and MuJoCo's
 own rangefinders (``sensors.proximity_mujoco``) read the scene; nothing in the loop does.
@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 
 from swarm_mj.arena import show_light, show_zones
+from swarm_mj.builder import scene_spec
 
 if TYPE_CHECKING:
     from swarm_mj.world import World
@@ -33,7 +34,7 @@ class Scene:
 
     def __init__(self, world: World):
         self.world = world
-        self.model = world.spec.compile()
+        self.model = scene_spec(world.config).compile()
         self.data = mujoco.MjData(self.model)
         if self.model.nq != world.model.nq or self.model.nbody != world.model.nbody:
             raise RuntimeError("the scene's model must have the physics model's bodies and joints")

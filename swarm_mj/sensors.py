@@ -273,7 +273,7 @@ def proximity_mujoco(world, group) -> np.ndarray:
     """The proximity readings of ``group`` from the MJCF's rangefinder sensors (MuJoCo's own rays),
     without noise: (n, n_ir), m; kept for cross-checking the compiled casts (swarm_mj.geometry).
 
-    The physics model has no rangefinders (``builder.physics_spec``): they are evaluated once on
+    The physics model has no rangefinders (``robots.robot_spec``): they are evaluated once on
     the world's scene (the full model, ``swarm_mj.scene``) posed from the world's state."""
     scene = world.scene
     scene.sync()

@@ -47,7 +47,7 @@ class World:
         self.config = config
         self.seed = config.run.seed if seed is None else seed
         parts = build(config, self.seed)
-        self.model, self.data, self.spec = parts.model, parts.data, parts.spec
+        self.model, self.data = parts.model, parts.data
         self.layout, self.groups, self.objects = parts.layout, parts.groups, parts.objects
         for index, make in (controllers or {}).items():
             self.groups[index].controller = make(self.groups[index])
