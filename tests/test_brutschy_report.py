@@ -110,3 +110,67 @@ def test_crossover_interpolates_between_grid_points():
     )
     assert b12.crossover(med) == 23.0
     assert b12.crossover(med.assign(single_group=[300.0, 300.0, 300.0])) is None
+
+
+def _first_role_tables(f11: dict, f13: dict) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Runs and series of the first-role comparison by hand: per reading, Fig. 11 m = 50 runs
+    (P, constant R) and Fig. 13 runs (P, R before and after the move at 1800 s), 3 seeds each."""
+    rows, frames = [], []
+    t = np.arange(0.0, 3600.0 + 1e-9, 5.0)
+    for fig, table in (("fig11", f11), ("fig13", f13)):
+        for role, (p, r_pre, r_post) in table.items():
+            sweep = fig if role == "store" else f"{fig}_first"
+            for seed in (1, 2, 3):
+                rid = f"{role}-s{seed}"
+                rows.append(
+                    {
+                        "sweep": sweep,
+                        "run_id": rid,
+                        "overrides": json.dumps({"first_role": role}),
+                        "m": 50.0 if fig == "fig11" else 8.0,
+                        "first_role": role,
+                        "seed": seed,
+                        "objects_collected": p,
+                        "mae": 0.1,
+                        "mae_before": 0.1,
+                        "mae_after": 0.1,
+                        "switches_total": 5.0,
+                        "duration_min": 60.0,
+                        "fidelity": "fast",
+                        "interface_move_time": 1800.0 if fig == "fig13" else np.nan,
+                    }
+                )
+                frames.append(
+                    pd.DataFrame(
+                        {
+                            "sweep": sweep,
+                            "run_id": rid,
+                            "t": t,
+                            "objects_collected": p * t / 3600.0,
+                            "allocation_ratio": np.where(t < 1800, r_pre, r_post),
+                            "switches": 0.0,
+                        }
+                    )
+                )
+    return pd.DataFrame(rows), pd.concat(frames)
+
+
+def test_first_role_section_names_the_closest_reading_and_keeps_the_default():
+    # Fig. 11 m = 50 (P_max18 400, R_opt 0.6): harvest hits the paper's 0.68 and MAE 0.222;
+    # Fig. 13: random holds 0.5 before the move and reaches 0.67 with P/P_max18 0.93
+    f11 = {"store": (360.0, 0.6, 0.6), "harvest": (272.0, 0.378, 0.378), "random": (360.0, 0.6, 0.6)}
+    f13 = {"store": (300.0, 0.5, 0.5), "harvest": (300.0, 0.5, 0.5), "random": (372.0, 0.5, 0.67)}
+    t, series = _first_role_tables(f11, f13)
+    lines, status = b12._section_first_role(t, series, 0.6, 400.0)
+    text = "\n".join(lines)
+    assert "| all harvesters | 0.68/0.68/0.68 | 0.222/0.222/0.222 |" in text
+    assert "| half and half at random | 0.50/0.50/0.50 | 0.67/0.67/0.67 | 100% of 3 |" in text
+    verdict = status["first_role"][6]
+    assert "Fig. 11 m = 50: `harvest`" in verdict and "Fig. 13: `random`" in verdict
+    assert "the default stays `store`" in verdict and "clearly" in verdict
+    assert status["first_role"][4] == "–"
+    # one reading far closer on both figures: said to be clearly closer (the default is not changed here)
+    f13["harvest"] = f13["random"]
+    t, series = _first_role_tables(f11, f13)
+    _, status = b12._section_first_role(t, series, 0.6, 400.0)
+    assert status["first_role"][6].startswith("`harvest` (all harvesters) is clearly closer to the paper on both")

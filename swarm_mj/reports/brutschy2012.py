@@ -6,7 +6,8 @@
 sweeps, recognised by the ``name`` in their sweep.json) into the study's compressed result
 tables, ``results/runs.csv.gz`` (one row per run: its sweep, condition, seed and final metrics)
 and ``results/series.csv.gz`` (P, R and the cumulative switches at every sample of the runs of
-the fig11, fig13 and real_robots sweeps); it then writes REPORT.md from those tables alone, so
+the fig11, fig11_first, fig13, fig13_fold, fig13_first and real_robots
+sweeps); it then writes REPORT.md from those tables alone, so
 the committed tables regenerate it (``swarm-mj report runs/brutschy2012``, no ``--from``).
 Outputs given again replace their sweep's rows.
 """
@@ -19,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from scipy.stats import mannwhitneyu
 
 from swarm_mj import plots
 from swarm_mj.config import read_toml, set_dotted, validate
@@ -50,7 +52,7 @@ PAPER = {
 }
 ARENA_RATIO = {"symmetric": 0.5, "asymmetric": 0.67}
 #: the sweeps whose per-sample series the report needs (the curves and S_2min)
-SERIES_SWEEPS = ("fig11", "fig13", "fig13_fold", "real_robots")
+SERIES_SWEEPS = ("fig11", "fig11_first", "fig13", "fig13_fold", "fig13_first", "real_robots")
 SERIES_COLUMNS = ["sweep", "run_id", "t", "objects_collected", "allocation_ratio", "switches"]
 METRICS = [
     "objects_collected",
@@ -829,6 +831,269 @@ def _section_fig13(t: pd.DataFrame, series: pd.DataFrame, figures: Path, p_max: 
     return lines, status
 
 
+#: the readings of the robots' first role (the controller's ``first_role``), the default first
+FIRST_ROLES = ("store", "harvest", "random")
+FIRST_ROLE_TEXT = {"store": "all storers", "harvest": "all harvesters", "random": "half and half at random"}
+
+
+def _fig11_first_stats(runs: pd.DataFrame, series: pd.DataFrame, sweep: str, r_opt: float, p_max: float | None):
+    """Fig. 11 m = 50 numbers of one reading: P/P_max18, the MAE against our R_opt (from the
+    series) and against 0.67, S_2min and the median R at 5 and 10 min."""
+    s = _run_series(series, sweep, runs)
+    return {
+        "runs": runs,
+        "p_rel": runs.objects_collected.to_numpy(float) / p_max if p_max else np.full(len(runs), np.nan),
+        "mae": np.array([mean_absolute_error(x.allocation_ratio, r_opt) for x in s]),
+        "mae67": runs.mae.to_numpy(float),
+        "s2": np.concatenate([_windows(x) for x in s]) if s else np.array([]),
+        "early": [
+            np.median([x.allocation_ratio[x.t <= minute * 60 + 1e-6].iloc[-1] for x in s]) if s else np.nan
+            for minute in (5, 10)
+        ],
+        "switches": runs.switches_total.to_numpy(float),
+    }
+
+
+def _med(values) -> float:
+    values = np.asarray(values, float)
+    values = values[np.isfinite(values)]
+    return float(np.median(values)) if len(values) else np.nan
+
+
+def _section_first_role(
+    t: pd.DataFrame, series: pd.DataFrame, r_opt: float, p_max: float | None
+) -> tuple[list[str], dict]:
+    """The three readings of the robots' first role side by side on Fig. 11's m = 50 and Fig. 13,
+    and which comes closest to the paper."""
+    lines = ["## The robots' first role: three readings on Fig. 11 (m = 50) and Fig. 13", ""]
+    f11 = {"store": t[(t.sweep == "fig11") & (t.m == 50)]}
+    f11_8 = {"store": t[(t.sweep == "fig11") & (t.m == 8)]}
+    f13 = {"store": t[t.sweep == "fig13"]}
+    for role in FIRST_ROLES[1:]:
+        f11[role] = t[(t.sweep == "fig11_first") & (t.m == 50) & (t.first_role == role)]
+        f11_8[role] = t[(t.sweep == "fig11_first") & (t.m == 8) & (t.first_role == role)]
+        f13[role] = t[(t.sweep == "fig13_first") & (t.first_role == role)]
+    f11 = {r: g for r, g in f11.items() if len(g)}
+    f11_8 = {r: g for r, g in f11_8.items() if len(g)}
+    f13 = {r: g for r, g in f13.items() if len(g)}
+    if len(f11) < 2 and len(f13) < 2:
+        return lines + ["(not run: `swarm-mj sweep runs/brutschy2012/fig11_first.toml`, `fig13_first.toml`)", ""], {}
+    lines += [
+        "The paper places the robots at random in the nest (Sect. 5.1) and does not say their first role. "
+        "The controller's `first_role` gives the readings the text allows: `store` (every robot a storer, R = 1 "
+        "at the start; the default, used by every other section), `harvest` (every robot a harvester, R = 0) "
+        "and `random` (⌊N/2⌋ storers drawn at random, R = 0.5). Everything else as in the Fig. 11 and Fig. 13 "
+        "sections (same seeds, so the robots' start positions and first d^ are the same in each reading).",
+        "",
+    ]
+    notes = [f"- {FIRST_ROLE_TEXT[r]} (`{r}`), Fig. 11 m = 50: {_runs_note(g)}" for r, g in f11.items()]
+    if len(f11_8) > 1:
+        notes += [f"- {FIRST_ROLE_TEXT[r]} (`{r}`), Fig. 11 m = 8: {_runs_note(g)}" for r, g in f11_8.items()]
+    notes += [f"- {FIRST_ROLE_TEXT[r]} (`{r}`), Fig. 13: {_runs_note(g)}" for r, g in f13.items()]
+    lines += ["Runs (the `fig11` rows: its m = 50 and m = 8 conditions):", "", *notes, ""]
+    status = {}
+    pm = "–" if p_max is None else f"{p_max:.1f}"
+    dist11, dist13 = {}, {}
+    st11 = {}
+    for m in (50, 8):
+        groups = {"store": t[(t.sweep == "fig11") & (t.m == m)]}
+        for role in FIRST_ROLES[1:]:
+            groups[role] = t[(t.sweep == "fig11_first") & (t.m == m) & (t.first_role == role)]
+        groups = {r: g for r, g in groups.items() if len(g)}
+        if not groups or (m != 50 and len(groups) < 2):
+            continue
+        st = {
+            r: _fig11_first_stats(g, series, "fig11" if r == "store" else "fig11_first", r_opt, p_max)
+            for r, g in groups.items()
+        }
+        ref = PAPER["fig11"][m]
+        lines += [
+            f"**Fig. 11, m = {m}**"
+            + (" (the method's default m, a check that the first role does not move it)" if m == 8 else "")
+            + f" (P/P_max18 with our P_max18 = {pm}; MAE against our R_opt = {r_opt:.2f} and against 0.67; "
+            "25/50/75 %):",
+            "",
+            "| first role | P/P_max18 | MAE (our R_opt) | MAE (0.67) | S_2min (25/50/75 %, max) | S_tot | "
+            "R at 5 / 10 min (median) | runs |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
+        for r, v in st.items():
+            s2 = f"{q(v['s2'], fmt='{:.0f}')}, {v['s2'].max():.0f}" if len(v["s2"]) else "–"
+            lines.append(
+                f"| {FIRST_ROLE_TEXT[r]} | {q(v['p_rel'])} | {q(v['mae'], fmt='{:.3f}')} | "
+                f"{q(v['mae67'], fmt='{:.3f}')} | {s2} | {q(v['switches'], fmt='{:.0f}')} | "
+                f"{v['early'][0]:.2f} / {v['early'][1]:.2f} | {len(v['runs'])} |"
+            )
+            if m == 50:
+                dist11[r] = abs(_med(v["p_rel"]) - ref["p_rel"][1]) + abs(_med(v["mae"]) - ref["mae"][1])
+        lines += [
+            f"| paper | {'/'.join(f'{x:.2f}' for x in ref['p_rel'])} | {'/'.join(f'{x:.3f}' for x in ref['mae'])} "
+            "| | (box plots) | | | 100 |",
+            "",
+        ]
+        if m == 50:
+            st11 = st
+        else:
+            lines += [
+                "m = 8: the largest difference from the default (store) in median P/P_max18 is "
+                + f"{max(abs(_med(v['p_rel']) - _med(st['store']['p_rel'])) for v in st.values()):.2f}"
+                + " and in median MAE "
+                + f"{max(abs(_med(v['mae']) - _med(st['store']['mae'])) for v in st.values()):.3f}"
+                + " (the Fig. 11 m = 8 criterion, ± 0.05 of the paper's quantiles, is judged on store only).",
+                "",
+            ]
+    st13 = {}
+    if f13:
+        st13 = {r: _fig13_stats(g, series, "fig13" if r == "store" else "fig13_first", p_max) for r, g in f13.items()}
+        span = next(iter(st13.values()))["span"] / 60
+        lines += [
+            f"**Fig. 13** (R: the mean of the last {span:g} min before the move and of the run; 25/50/75 %):",
+            "",
+            "| first role | R before the move | R at the end | runs whose R rose towards 0.67 | "
+            f"objects in the {span:g} min before / after the move | P/P_max18 at 60 min | runs |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for r, x in st13.items():
+            lines.append(
+                f"| {FIRST_ROLE_TEXT[r]} | {q(x['pre'])} | {q(x['post'])} | {x['share']:.0%} of {x['n']} | "
+                f"{q(x['rate'][:, 0], fmt='{:.0f}')} / {q(x['rate'][:, 1], fmt='{:.0f}')} | {q(x['p_rel'])} | "
+                f"{x['n']} |"
+            )
+            dist13[r] = (
+                abs(_med(x["pre"]) - 0.5)
+                + abs(_med(x["post"]) - 0.67)
+                + abs(_med(x["p_rel"]) - PAPER["fig13_p_rel"][1])
+                + max(0.0, 0.8 - x["share"])
+            )
+        lines += [
+            '| paper | 0.5 (R_opt) | 0.67 (R_opt) | ("quickly adapts") | – | '
+            + "/".join(f"{v:.2f}" for v in PAPER["fig13_p_rel"])
+            + " | 100 |",
+            "",
+        ]
+    lines += [
+        "Closeness to the paper, the smaller the closer: for Fig. 11 m = 50 |median P/P_max18 − 0.68| + "
+        "|median MAE (our R_opt) − 0.222|; for Fig. 13 |median R before − 0.5| + |median R at the end − 0.67| + "
+        "|median P/P_max18 − 0.93| + the shortfall of the share of runs whose R rose from the 80 % the "
+        "acceptance asks (0 at 80 % or more). A reading is *clearly* closer than the default when it is the closest on "
+        "both figures with at most half the default's distance on each.",
+        "",
+        "| first role | distance, Fig. 11 m = 50 | distance, Fig. 13 | Fig. 11 m = 50 against the default: "
+        "P/P_max18, MAE (Mann–Whitney p, two-sided) | Fig. 13 against the default: P/P_max18, end R "
+        "(Mann–Whitney p, two-sided) |",
+        "|---|---|---|---|---|",
+    ]
+
+    def _mw(a, b) -> str:
+        a, b = np.asarray(a, float), np.asarray(b, float)
+        a, b = a[np.isfinite(a)], b[np.isfinite(b)]
+        return f"{mannwhitneyu(a, b).pvalue:.2g}" if len(a) > 1 and len(b) > 1 else "–"
+
+    for r in FIRST_ROLES:
+        if r in dist11 or r in dist13:
+            d11 = f"{dist11[r]:.3f}" if r in dist11 else "–"
+            d13 = f"{dist13[r]:.3f}" if r in dist13 else "–"
+            p11 = p13 = "–"
+            if r != "store" and r in st11 and "store" in st11:
+                p11 = ", ".join(_mw(st11[r][k], st11["store"][k]) for k in ("p_rel", "mae"))
+            if r != "store" and r in st13 and "store" in st13:
+                p13 = ", ".join(_mw(st13[r][k], st13["store"][k]) for k in ("p_rel", "post"))
+            lines.append(f"| {FIRST_ROLE_TEXT[r]} | {d11} | {d13} | {p11} | {p13} |")
+    best11 = min(dist11, key=dist11.get) if dist11 else None
+    best13 = min(dist13, key=dist13.get) if dist13 else None
+    clear = (
+        best11 is not None
+        and best11 == best13
+        and best11 != "store"
+        and "store" in dist11
+        and "store" in dist13
+        and dist11[best11] <= dist11["store"] / 2
+        and dist13[best13] <= dist13["store"] / 2
+    )
+    if clear:
+        verdict = (
+            f"`{best11}` ({FIRST_ROLE_TEXT[best11]}) is clearly closer to the paper on both figures; the default "
+            "stays `store` in this report until every section is re-run with it"
+        )
+    else:
+        parts = []
+        if best11:
+            parts.append(f"Fig. 11 m = 50: `{best11}` ({FIRST_ROLE_TEXT[best11]})")
+        if best13:
+            parts.append(f"Fig. 13: `{best13}` ({FIRST_ROLE_TEXT[best13]})")
+        verdict = (
+            "closest to the paper: "
+            + "; ".join(parts)
+            + "; no reading is clearly closer on both, so the default stays `store` (all storers)"
+        )
+    beats = []
+    for r in FIRST_ROLES[1:]:
+        figs = [
+            f
+            for f, d in (("Fig. 11 m = 50", dist11), ("Fig. 13", dist13))
+            if r in d and "store" in d and d[r] < d["store"]
+        ]
+        if figs:
+            beats.append(f"`{r}` on {' and '.join(figs)}")
+    if beats:
+        verdict += (
+            "; closer than the default by these distances: "
+            + ", ".join(beats)
+            + " (whether by more than the seeds' scatter: the Mann–Whitney columns)"
+        )
+    lines += ["", verdict[0].upper() + verdict[1:] + ".", ""]
+    ours, notes = [], {}
+    if best11:
+        each = "; ".join(f"{r} {_med(v['p_rel']):.2f}, {_med(v['mae']):.3f}" for r, v in st11.items())
+        ours.append(f"Fig. 11 m = 50 (median P/P_max18, MAE): {each}; closest: {best11}")
+        others = [r for r in st11 if r != "store"]
+        if others:
+            notes["fig11_m50"] = (
+                "; first role "
+                + ", ".join(
+                    f"{r}: P/P_max18 {q(st11[r]['p_rel'])}, MAE {q(st11[r]['mae'], fmt='{:.3f}')}" for r in others
+                ),
+                "; first role " + ", ".join(f"{r}: {_runs_note(st11[r]['runs'])}" for r in others),
+            )
+    if best13:
+        each = "; ".join(
+            f"{r} {_med(x['pre']):.2f} → {_med(x['post']):.2f}, {x['share']:.0%}, {_med(x['p_rel']):.2f}"
+            for r, x in st13.items()
+        )
+        ours.append(
+            f"Fig. 13 (median R before → end, share of runs where R rose, median P/P_max18): {each}; closest: {best13}"
+        )
+        others = [r for r in st13 if r != "store"]
+        if others:
+            notes["fig13"] = (
+                "; first role "
+                + ", ".join(
+                    f"{r}: R rose in {st13[r]['share']:.0%} (end R {q(st13[r]['post'])}), "
+                    f"P/P_max18 {q(st13[r]['p_rel'])}"
+                    for r in others
+                ),
+                "; first role " + ", ".join(f"{r}: {_runs_note(st13[r]['sub'])}" for r in others),
+            )
+    runs_txt = "; ".join(
+        f"{fig}: " + ", ".join(f"`{r}` {_plural(len(g), 'runs')}" for r, g in d.items())
+        for fig, d in (("Fig. 11 m = 50", f11), ("Fig. 13", f13))
+        if d
+    )
+    status["first_role"] = (
+        "first role (ours: the paper leaves it open)",
+        "robots placed at random in the nest; first role not given (paper: Fig. 11 m = 50 P/P_max18 0.68, MAE "
+        "0.222; Fig. 13 R → 0.67, P/P_max18 0.93)",
+        "; ".join(ours),
+        runs_txt,
+        "–",
+        "the reading closest to the paper by the distances of the first-role section; the default (store) stays "
+        "unless another is clearly closer on both figures",
+        verdict,
+        notes,
+    )
+    return lines, status
+
+
 def _section_real_robots(t: pd.DataFrame, series: pd.DataFrame, figures: Path) -> tuple[list[str], dict]:
     sub = t[t.sweep == "real_robots"]
     lines = ["## Sect. 6: the real-robot set-up, simulated", ""]
@@ -959,8 +1224,10 @@ REASONS = {
     "R_opt; the MAE against the paper's 0.67 is in the Fig. 11 table too",
     "fig11_m50": "the robots start as storers (R = 1) waiting in the interface with no harvester to meet, so their "
     "waits grow until even m = 50 switches them, and the swarm reaches a mixed allocation early (the R at 5 / 10 "
-    "min column), after which m = 50 hardly switches; the paper does not say how its robots' first roles were "
-    "drawn, and a start that does not force waiting (first_role = random) would show m = 50's slow adaptation",
+    "min column), after which m = 50 hardly switches. The paper does not say its robots' first role: started as "
+    "harvesters instead (first_role = harvest, the numbers after the default's in this row, and the first-role "
+    "section) the swarm stays below R_opt for long with m = 50 and P/P_max18 and the MAE come near the paper's; "
+    "started half and half at random the swarm begins near R_opt, P stays high and only the MAE grows",
     "fig12": "few seeds per N, and P / N rather than P / (N P_maxN)",
 }
 STATUS_ORDER = [
@@ -976,6 +1243,7 @@ STATUS_ORDER = [
     ("fig11_m50", "Fig. 11, m = 50"),
     ("fig12", "Fig. 12: swarm size"),
     ("fig13", "Fig. 13: adaptivity"),
+    ("first_role", "first role (ours: the paper leaves it open)"),
     ("real", "Sect. 6: real-robot set-up"),
     ("fidelity", "fidelity check (ours)"),
 ]
@@ -1035,10 +1303,17 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
         _section_fig11(t, series, figures, r_opt, p_max),
         _section_fig12(t, figures),
         _section_fig13(t, series, figures, p_max),
+        _section_first_role(t, series, r_opt, p_max),
         _section_real_robots(t, series, figures),
         _section_fidelity(t),
     ]
     status = {k: v for _, st in sections for k, v in st.items()}
+    if "first_role" in status:  # the other readings of the first role, beside the default's numbers
+        *row, notes = status["first_role"]
+        status["first_role"] = tuple(row)
+        for key, (ours, runs) in notes.items():
+            if key in status:
+                status[key] = status[key][:2] + (status[key][2] + ours, status[key][3] + runs) + status[key][4:]
     lines = [
         "# Brutschy et al. 2012 in swarm_mj: reproduction report",
         "",
@@ -1065,7 +1340,7 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
         else:
             lines.append(f"| {label} | – | – | – | not run | – |")
     lines.append("")
-    failing = [(k, status[k]) for k, _ in STATUS_ORDER if k in status and status[k][4] != "*reproduced*"]
+    failing = [(k, status[k]) for k, _ in STATUS_ORDER if k in status and status[k][4] not in ("*reproduced*", "–")]
     caveats = [(k, v) for k, v in ((k, status.get(k)) for k, _ in STATUS_ORDER) if v and len(v) > 7 and v[7]]
     if caveats:
         lines += ["Reproduced by the letter of the criterion, with a caveat:", ""]
@@ -1077,6 +1352,11 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
             f"- **{v[0]}** ({v[4]}): {v[6] if len(v) > 6 and v[6] else REASONS.get(k, 'see its section')}."
             for k, v in failing
         ]
+        lines.append("")
+    open_questions = [v for k, v in status.items() if v[4] == "–" and len(v) > 6 and v[6]]
+    if open_questions:
+        lines += ["Readings the paper leaves open, tried against its results:", ""]
+        lines += [f"- **{v[0]}**: {v[6]}." for v in open_questions]
         lines.append("")
     lines += _made(study, everything)
     notes = study / "REPORT_NOTES.md"
