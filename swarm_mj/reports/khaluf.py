@@ -341,6 +341,18 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
     swarm, status = _section_swarm(results, figures)
     lines += swarm
     lines += [
+        "### Video",
+        "",
+        "`swarm-mj run runs/khaluf/robotic.toml --out OUT --video --video-fps 0.25 --video-size 1920x208 "
+        "--set run.duration=3600` renders the first simulated hour from the arena's overhead camera (a "
+        "30-second time-lapse, 120 times real time; 90 s to run here): robots on the lanes with their "
+        "rings lit green. The camera is a perspective one over the middle of a 27.6 m arena, so the "
+        "3.5 m walls (as high as they are so that each light is seen only from its own arena) hide the "
+        "outer parts of the lanes: the middle of the arena shows. Robots are about 9 pixels wide. No "
+        "video is kept in the repository (outputs are not committed).",
+        "",
+    ]
+    lines += [
         "## Status",
         "",
         "| result | status | runs behind it |",
