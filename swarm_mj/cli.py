@@ -104,6 +104,11 @@ def _run_parser(sub) -> None:
     run.add_argument("--video-size", type=_size, default=(640, 480), metavar="WxH")
     run.add_argument("--video-window", type=_window, metavar="START:END", help="simulated seconds to film")
     run.add_argument("--video-follow", metavar="ROBOT", help="follow this robot (e.g. footbot_003)")
+    run.add_argument(
+        "--video-ortho",
+        action="store_true",
+        help="an orthographic overhead camera: the whole floor, walls seen from straight above (long arenas)",
+    )
     run.add_argument("--force", action="store_true", help="replace a non-empty output folder")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     _plugin_option(run)
@@ -225,6 +230,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         video_size=args.video_size,
         video_window=args.video_window,
         video_follow=args.video_follow,
+        video_ortho=args.video_ortho,
         force=args.force,
         quiet=args.quiet,
     )

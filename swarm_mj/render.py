@@ -30,10 +30,17 @@ FRAME_MARGIN = 1.06
 
 
 class FrameRenderer:
-    """Renders the world from above (or following robot ``follow``) at ``size`` = (width, height)."""
+    """Renders the world from above (or following robot ``follow``) at ``size`` = (width, height);
+    ``ortho``: the overhead camera orthographic (no perspective: in a long arena with high walls a
+    perspective camera sees the floor near the ends only between the walls' sides)."""
 
     def __init__(
-        self, world: World, size: tuple[int, int] = (640, 480), follow: str | None = None, fancy: bool = False
+        self,
+        world: World,
+        size: tuple[int, int] = (640, 480),
+        follow: str | None = None,
+        fancy: bool = False,
+        ortho: bool = False,
     ):
         self.world = world
         self.scene = world.scene
@@ -51,8 +58,12 @@ class FrameRenderer:
             self.camera: mujoco.MjvCamera | str = OVERHEAD_CAMERA
             cam = model.camera(OVERHEAD_CAMERA)
             w, h = world.layout.size
-            half = np.tan(np.radians(cam.fovy[0] / 2))
-            cam.pos[2] = FRAME_MARGIN * max(h / 2, w / 2 / (width / height)) / half
+            if ortho:  # fovy is then the frame's height in metres
+                model.cam_projection[cam.id] = mujoco.mjtProjection.mjPROJ_ORTHOGRAPHIC
+                cam.fovy[0] = FRAME_MARGIN * max(h, w / (width / height))
+            else:
+                half = np.tan(np.radians(cam.fovy[0] / 2))
+                cam.pos[2] = FRAME_MARGIN * max(h / 2, w / 2 / (width / height)) / half
         else:
             names = [n for g in world.groups for n in g.names]
             if follow not in names:
@@ -95,8 +106,9 @@ class VideoWriter:
         size: tuple[int, int] = (640, 480),
         window: tuple[float, float] | None = None,
         follow: str | None = None,
+        ortho: bool = False,
     ):
-        self.frames = FrameRenderer(world, size, follow)
+        self.frames = FrameRenderer(world, size, follow, ortho=ortho)
         self.fps = fps
         self.start, self.end = window if window is not None else (0.0, np.inf)
         self.times: list[float] = []

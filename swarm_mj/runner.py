@@ -55,6 +55,7 @@ class RunOptions:
     video_size: tuple[int, int] = (640, 480)
     video_window: tuple[float, float] | None = None
     video_follow: str | None = None
+    video_ortho: bool = False
     force: bool = False
     quiet: bool = False
 
@@ -290,7 +291,13 @@ def _run_into(world: World, opts: RunOptions, tmp: Path, messages: list[str]) ->
     try:
         if opts.video:
             video = VideoWriter(
-                world, tmp / "video.mp4", opts.video_fps, opts.video_size, opts.video_window, opts.video_follow
+                world,
+                tmp / "video.mp4",
+                opts.video_fps,
+                opts.video_size,
+                opts.video_window,
+                opts.video_follow,
+                opts.video_ortho,
             )
         if opts.record:
             recorder = Recorder(

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from conftest import ROBOT_FIDELITY, make_world
 
-from swarm_mj.render import FrameRenderer
+from swarm_mj.render import FRAME_MARGIN, FrameRenderer
 
 
 @pytest.mark.parametrize("robot,fidelity", ROBOT_FIDELITY)
@@ -22,9 +22,7 @@ def test_the_physics_model_keeps_only_what_collides_and_the_scene_has_everything
     names = [n for g in world.groups for n in g.names]
     robot_geoms = [i for i in range(m.ngeom) if m.geom(i).name.startswith(tuple(f"{n}/" for n in names))]
     assert robot_geoms and all(m.geom_contype[i] or m.geom_conaffinity[i] for i in robot_geoms)
-    assert [m.site(i).name.split("/")[-1] for i in range(m.nsite) if m.site(i).name.startswith(names[0])] == [
-        "gripper"
-    ]
+    assert [m.site(i).name.split("/")[-1] for i in range(m.nsite) if m.site(i).name.startswith(names[0])] == ["gripper"]
     assert m.nsensor == 0 and s.nsensor == 2 * world.groups[0].rtype.n_proximity
     assert s.ngeom > m.ngeom and s.nsite > m.nsite and (s.nq, s.nbody) == (m.nq, m.nbody)
 
@@ -57,3 +55,23 @@ def test_a_render_shows_the_rings_the_actuators_lit():
         frames.close()
     assert dark == 0 and off == 0
     assert lit > 20, lit
+
+
+def test_the_orthographic_overhead_camera_frames_the_whole_floor():
+    """``--video-ortho``: a robot's lit ring near the end of a 10 x 1 m arena appears where the
+    orthographic projection puts it (the frame: the arena's longer fit plus 3 % each side)."""
+    world = make_world(robot="footbot", fidelity="fast", size=(10.0, 1.0), poses=[[0.5, 0.5, 0.0]])
+    world.groups[0].actuators.set_leds(np.array([1.0, 0.0, 0.0]))
+    width, height = 320, 64
+    frames = FrameRenderer(world, size=(width, height), ortho=True)
+    try:
+        frame = frames.render()
+    finally:
+        frames.close()
+    red = np.argwhere(
+        (frame[..., 0].astype(int) > 150) & (frame[..., 1].astype(int) < 80) & (frame[..., 2].astype(int) < 80)
+    )
+    assert len(red) > 3, "the lit ring is not in the frame"
+    seen = width * FRAME_MARGIN * max(1.0, 10.0 / (width / height)) * (width / height) / width  # metres across
+    expected_column = width / 2 + (0.5 - 5.0) / seen * width
+    assert abs(red[:, 1].mean() - expected_column) < 4, (red[:, 1].mean(), expected_column)

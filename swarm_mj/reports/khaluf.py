@@ -343,13 +343,17 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
     lines += [
         "### Video",
         "",
-        "`swarm-mj run runs/khaluf/robotic.toml --out OUT --video --video-fps 0.25 --video-size 1920x208 "
-        "--set run.duration=3600` renders the first simulated hour from the arena's overhead camera (a "
-        "30-second time-lapse, 120 times real time; 90 s to run here): robots on the lanes with their "
-        "rings lit green. The camera is a perspective one over the middle of a 27.6 m arena, so the "
-        "3.5 m walls (as high as they are so that each light is seen only from its own arena) hide the "
-        "outer parts of the lanes: the middle of the arena shows. Robots are about 9 pixels wide. No "
-        "video is kept in the repository (outputs are not committed).",
+        "`swarm-mj run runs/khaluf/robotic.toml --out OUT --video --video-ortho --video-fps 0.25 "
+        "--video-size 1920x208 --set run.duration=3600` renders the first simulated hour from above (a "
+        "30-second time-lapse, 120 times real time; 90 s to run here). `--video-ortho` makes the overhead "
+        "camera orthographic: a perspective camera over the middle of the 27.6 m arena sees the lanes near "
+        "its ends only past the 3.5 m walls (as high as they are so that each light is seen only from its "
+        "own arena). A frame at 2000 s (`docs/khaluf_robotic.png`): the robot repository on the left, the "
+        "three tracks (T1 at the bottom, T3 at the top) with their object repositories (dark) at the right "
+        "ends, robots with their rings lit green, objects blue. No video is kept in the repository "
+        "(outputs are not committed).",
+        "",
+        "![the robotic scenario at 2000 s](../../docs/khaluf_robotic.png)",
         "",
     ]
     lines += [
