@@ -35,6 +35,23 @@ def sample_poses(
             f"{where}: {n} robots of radius {radius} m do not fit in zone {zone_name!r} "
             f"({x1 - x0:.2f} x {y1 - y0:.2f} m)"
         )
+    for _ in range(RESTARTS):
+        out = _place(rng, lo, hi, n, radius, taken, taken_radius)
+        if out is not None:
+            return out
+    raise ValueError(
+        f"{where}: could not place {n} robots in zone {zone_name!r} without overlap ({RESTARTS} tries); "
+        "use a larger zone or fewer robots"
+    )
+
+
+#: Placements begun again from an empty zone when one jams (random sequential placement can
+#: leave no room for the last robots even where a packing exists), before giving up.
+RESTARTS = 10
+
+
+def _place(rng, lo, hi, n, radius, taken, taken_radius) -> np.ndarray | None:
+    """One random sequential placement; None if it jams (2000 draws per robot without room)."""
     pts = list(taken)
     radii = list(taken_radius)
     out = []
@@ -42,9 +59,7 @@ def sample_poses(
     while len(out) < n:
         attempts += 1
         if attempts > 2000 * n:
-            raise ValueError(
-                f"{where}: could place only {len(out)} of {n} robots in zone {zone_name!r} without overlap"
-            )
+            return None
         p = rng.uniform(lo, hi)
         if pts:
             dist = np.linalg.norm(np.asarray(pts) - p, axis=1)
