@@ -42,6 +42,9 @@ STATES = ("explore", "approach", "grip_wait", "to_nest", "return", "search")
 
 ALGORITHMS = ("cost_based", "fixed", "never_partition", "random_init")
 COST_BASED, FIXED, NEVER, RANDOM_INIT = range(4)
+#: How a new L_i's cost is initialised (``initial_cost_mode``).
+INITIAL_COST_MODES = ("uniform", "known_mean")
+UNIFORM, KNOWN_MEAN = range(2)
 
 #: Largest number of entries of a cost table (L_np and L_1 ... L_{MAX_L - 1}).
 MAX_L = 64
@@ -192,6 +195,8 @@ class Params(NamedTuple):
     epsilon: float
     fixed_L: float  # m; 0: L_np
     d_hat_margin: float  # random_init: D̂ = (1 + margin) d after the first trip
+    initial_cost_mode: int  # UNIFORM or KNOWN_MEAN
+    ignore_objects_on_return: bool  # objects count only from the neighbourhood search on
 
 
 class Outputs(NamedTuple):
@@ -214,6 +219,13 @@ class TaskPartition(Controller):
         alpha: α of Eq. 3 (0.25).
         epsilon: ε of the epsilon-greedy choice (0).
         initial_cost: [low, high) of the random cost (s) a new L_i joins with.
+        initial_cost_mode: "uniform" (a new L_i joins with its random draw from initial_cost alone)
+            or "known_mean" (with the mean of the robot's measured costs Ĉ, those updated at least
+            once, plus its draw; the entries that joined before any cost was measured are lifted
+            by the first measured C̄ of Eq. 4 when it comes): costs on the scale of measured ones.
+        ignore_objects_on_return: false: a returning robot takes objects again once within
+            search_radius of its target; true: it ignores every object until the neighbourhood
+            search at the target starts (within 0.1 m of it).
         random_init_margin: random_init adds this fraction to its first D̂ (0.1).
         speed: cruise speed, m/s (0.1).
         turn_probability, max_turn_deg: random walk: a new direction within +- max_turn_deg of the
@@ -234,6 +246,8 @@ class TaskPartition(Controller):
         "alpha": 0.25,
         "epsilon": 0.0,
         "initial_cost": [0.0, 1.0],
+        "initial_cost_mode": "uniform",
+        "ignore_objects_on_return": False,
         "random_init_margin": 0.1,
         "speed": 0.1,
         "turn_probability": 0.05,
@@ -269,6 +283,15 @@ class TaskPartition(Controller):
             raise ValueError(f"controller param alpha = {full['alpha']!r} must be in (0, 1]")
         if not 0 <= full["epsilon"] <= 1:
             raise ValueError(f"controller param epsilon = {full['epsilon']!r} must be in [0, 1]")
+        if full["initial_cost_mode"] not in INITIAL_COST_MODES:
+            raise ValueError(
+                f"controller param initial_cost_mode = {full['initial_cost_mode']!r}: "
+                f"allowed {', '.join(INITIAL_COST_MODES)}"
+            )
+        if not isinstance(full["ignore_objects_on_return"], bool):
+            raise ValueError(
+                f"controller param ignore_objects_on_return = {full['ignore_objects_on_return']!r}: true or false"
+            )
         lo, hi = full["initial_cost"]
         if not 0 <= lo < hi:
             raise ValueError(f"controller param initial_cost = {full['initial_cost']!r}: [low, high), 0 <= low < high")
@@ -290,6 +313,7 @@ class TaskPartition(Controller):
             self.memory = np.zeros(n, dtype=MEMORY)
             self.state = self.memory["state"]
             self.cost = np.zeros((n, MAX_L))
+            self.measured = np.zeros((n, MAX_L), bool)  # the entries updated at least once
         m = self.memory
         for field in MEMORY.names:
             m[field][ids] = 0
@@ -301,15 +325,21 @@ class TaskPartition(Controller):
         m["best_dist"][ids] = np.inf
         m["state"][ids] = EXPLORE
         self.cost[ids] = 0.0
+        self.measured[ids] = False
         self._init_costs(ids, 0)
 
     def _init_costs(self, rows: np.ndarray, first: np.ndarray | int) -> None:
         """Random costs for the cost-table entries from ``first`` on (Sect. 3.2.2: a new L_i
-        joins with a random cost)."""
+        joins with a random cost); with ``initial_cost_mode`` "known_mean" the draw is added to
+        the mean of the row's measured costs (none measured yet: the draw alone, lifted at the
+        first measurement in ``_gripped``)."""
         lo, hi = self.params["initial_cost"]
+        known_mean = self.params["initial_cost_mode"] == "known_mean"
         first = np.broadcast_to(np.asarray(first), (len(rows),))
         for r, f in zip(rows, first, strict=True):
             self.cost[r, f:] = self.rng.uniform(lo, hi, MAX_L - f)
+            if known_mean and self.measured[r, :f].any():
+                self.cost[r, f:] += self.cost[r, :f][self.measured[r, :f]].mean()
 
     @property
     def d_hat(self) -> np.ndarray:
@@ -366,8 +396,10 @@ class TaskPartition(Controller):
             float(p["epsilon"]),
             float(p["L"]),
             float(p["random_init_margin"]),
+            INITIAL_COST_MODES.index(p["initial_cost_mode"]),
+            bool(p["ignore_objects_on_return"]),
         )
-        _step(sense, self.memory, self.cost, params, out)
+        _step(sense, self.memory, self.cost, self.measured, params, out)
         m = self.memory
         grown = np.flatnonzero(m["new_from"] >= 0)
         if len(grown):
@@ -384,15 +416,15 @@ class TaskPartition(Controller):
 
 
 @numba.njit(cache=True, nogil=True)
-def _step(sense, memory, cost, params, out):
+def _step(sense, memory, cost, measured, params, out):
     """One control cycle of every robot: transitions, cost updates, then the actions. Updates the
-    records (``memory``) and cost tables in place; writes ``out``."""
+    records (``memory``), cost tables and their ``measured`` flags in place; writes ``out``."""
     for i in range(len(memory)):
         r = memory[i]
         r.selected = NO_SELECTION
         r.new_from = -1
         r.need_grip_time = False
-        _transitions(i, r, cost[i], sense, params, out)
+        _transitions(i, r, cost[i], measured[i], sense, params, out)
         _account(r, params.dt)
         _actions(i, r, sense, params, out)
 
@@ -429,7 +461,7 @@ def _get_lost(r):
 
 
 @numba.njit(cache=True, nogil=True)
-def _transitions(i, r, cost, sense, params, out):
+def _transitions(i, r, cost, measured, sense, params, out):
     """Figs. 1 and 4: one robot's transitions; at a grip the cost update and the selection, at the
     nest the update of D̂."""
     odom = sense.odometry[i]
@@ -448,7 +480,8 @@ def _transitions(i, r, cost, sense, params, out):
             r.since_progress = 0.0
         else:
             r.since_progress += params.dt
-        if dist < params.search_radius and seen >= 0:  # near the target, objects count again
+        if dist < params.search_radius and seen >= 0 and not params.ignore_objects_on_return:
+            # near the target, objects count again
             r.back_to = SEARCH
             _set_state(r, APPROACH)
             r.unseen = 0.0
@@ -474,7 +507,7 @@ def _transitions(i, r, cost, sense, params, out):
             r.ignore = IGNORE_AFTER_FAILURE
     elif s == GRIP_WAIT:
         if sense.holding[i]:
-            _gripped(r, cost, odom, sense.u[i], params)
+            _gripped(r, cost, measured, odom, sense.u[i], params)
         elif sense.grip_result[i] == GRIP_NOTHING_IN_REACH:
             _set_state(r, APPROACH)
             r.unseen = 0.0
@@ -513,13 +546,18 @@ def _start_return(r):
 
 
 @numba.njit(cache=True, nogil=True)
-def _gripped(r, cost, odom, u, params):
+def _gripped(r, cost, measured, odom, u, params):
     """A grip marks a new subtask: Eq. 3-4's update for the last one, then the choice of L."""
     a = params.algorithm
     if a == COST_BASED and r.has_subtask and r.sel >= 0:
         length = r.d_hat if r.sel == 0 else params.delta * r.sel
         c_bar = subtask_cost(r.d_hat, length, r.theta_n, r.theta_g, r.theta_rw)
+        if params.initial_cost_mode == KNOWN_MEAN and not measured.any():
+            # the first measured cost: the entries that joined with their draw alone move to its scale
+            for j in range(len(cost)):
+                cost[j] += c_bar
         cost[r.sel] = update_cost(cost[r.sel], c_bar, params.alpha)
+        measured[r.sel] = True
     if a == COST_BASED:
         r.sel = epsilon_greedy(cost, r.n_L, params.epsilon, u[2], u[3])
     elif a == FIXED:

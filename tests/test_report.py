@@ -97,7 +97,13 @@ def test_pini_report_from_small_sweeps(tmp_path):
     figures = tmp_path / "figures"
     assert cli("report", study, "--from", *outs, "--figures", figures) == 0
     text = (study / "REPORT.md").read_text()
-    for heading in ("## Status", "## Sect. 5.2", "## Sect. 5.4", "| Fig. 14: exploration, selected L |"):
+    for heading in (
+        "## Status",
+        "## Sect. 5.2",
+        "## Sect. 5.4",
+        "| Fig. 14: exploration, selected L |",
+        "## Readings tested",
+    ):
         assert heading in text
     runs = __import__("pandas").read_csv(study / "results" / "runs.csv.gz")
     assert set(runs.sweep) == {"pini2013_fig10_small", "pini2013_fig13"} and len(runs) == 2 + 6

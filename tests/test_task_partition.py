@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from conftest import ROOT
 from swarm_mj.controllers.task_partition import (
+    APPROACH,
     EXPLORE,
     GRIP_WAIT,
     RETURN,
@@ -128,6 +129,65 @@ def test_the_nest_raises_d_hat_and_new_lengths_join_with_random_costs():
     assert m["state"][0] == RETURN
     assert np.all((c.cost[0, 1:9] >= 0.0) & (c.cost[0, 1:9] < 1.0))
     assert m["sel"][0] == 0  # 4.2 m travelled: L_np, the cost to update at the next grip
+
+
+def _first_measurement(c: TaskPartition) -> None:
+    """Robot 0 of ``c`` grips after an L_np trip with 8 lengths known and none measured yet:
+    C_bar = (30 + 10) + 50 = 90 s (Eq. 4, L_np)."""
+    m = c.memory
+    m["state"][0], m["has_subtask"][0], m["d_hat"][0], m["n_L"][0], m["sel"][0] = GRIP_WAIT, True, 4.0, 8, 0
+    m["theta_n"][0], m["theta_g"][0], m["theta_rw"][0] = 30.0, 10.0, 50.0
+    c.step(_observation(1, holding=True))
+
+
+def test_initial_costs_uniform_or_on_the_measured_scale():
+    # uniform (today): the other lengths keep their draws in [0, 1) s and L_np moves to 0.25 C_bar
+    c = _controller()
+    draws = c.cost[0, :8].copy()
+    _first_measurement(c)
+    np.testing.assert_array_equal(c.cost[0, 1:8], draws[1:])
+    assert c.cost[0, 0] == pytest.approx(0.75 * draws[0] + 0.25 * 90.0)
+    assert c.report()["selected_L"][0] != np.inf  # an unmeasured length is the cheapest
+    # known_mean: the first measured cost lifts every unmeasured entry by C_bar (plus its draw)
+    c = _controller(initial_cost_mode="known_mean")
+    draws = c.cost[0, :8].copy()
+    _first_measurement(c)
+    np.testing.assert_allclose(c.cost[0, 1:8], 90.0 + draws[1:])
+    assert c.cost[0, 0] == pytest.approx(0.75 * (90.0 + draws[0]) + 0.25 * 90.0)
+    assert c.measured[0, 0] and not c.measured[0, 1:].any()
+    # ... and a length joining later starts at the mean of the measured costs plus its draw
+    m = c.memory
+    c.cost[0, 3], c.measured[0, 3] = 130.0, True
+    mean = (c.cost[0, 0] + 130.0) / 2
+    m["state"][0], m["sel"][0] = TO_NEST, 0
+    m["target"][0] = [0.0, 4.7]  # D^ grows to 4.7 m: 10 entries
+    obs = _observation(1, holding=True)
+    obs.ground[:] = 0.0
+    c.step(obs)
+    assert m["n_L"][0] == 10
+    assert np.all((c.cost[0, 8:10] >= mean) & (c.cost[0, 8:10] < mean + 1.0))
+    with pytest.raises(ValueError, match="initial_cost_mode"):
+        TaskPartition.check_params({"initial_cost_mode": "zero"}, 4)
+
+
+def test_a_returning_robot_takes_objects_near_its_target_unless_told_to_ignore_them():
+    for ignore, expected in [(False, APPROACH), (True, RETURN)]:
+        c = _controller(ignore_objects_on_return=ignore)
+        m = c.memory
+        m["state"][0] = RETURN
+        m["target"][0] = [0.3, 0.0]  # 0.3 m ahead: within the search radius
+        obs = _observation(1)
+        obs.blobs.distance[0, 0], obs.blobs.colour[0, 0], obs.blobs.valid[0, 0] = 0.4, [0.5, 0.5, 0.5], True
+        c.step(obs)
+        assert m["state"][0] == expected
+    # at the target the search starts, and from there on objects count again
+    m["target"][0] = [0.05, 0.0]
+    c.step(obs)
+    assert m["state"][0] == SEARCH
+    c.step(obs)
+    assert m["state"][0] == APPROACH
+    with pytest.raises(ValueError, match="ignore_objects_on_return"):
+        TaskPartition.check_params({"ignore_objects_on_return": 1}, 4)
 
 
 @pytest.mark.parametrize("algorithm,L,expected", [("fixed", 1.5, 1.5), ("never_partition", 0.0, np.inf)])

@@ -65,6 +65,26 @@ PAPER = {
 }
 
 
+#: the readings tested against today's (sweep name: the reading, its sweep file, its param, what it is)
+READINGS = {
+    "pini2013_reading_initial_cost": (
+        "initial costs on the measured scale",
+        "reading_initial_cost.toml",
+        'initial_cost_mode = "known_mean"',
+        "a new L_i joins with the mean of the robot's measured costs (those updated at least once) plus its "
+        "random draw in [0, 1) s, instead of the draw alone; the lengths that joined before any cost was measured "
+        "(the whole table after the first trip) are lifted by the first measured C_bar",
+    ),
+    "pini2013_reading_regrip": (
+        "objects ignored on the way back",
+        "reading_regrip.toml",
+        "ignore_objects_on_return = true",
+        "a returning robot ignores every object until its neighbourhood search at the target starts (within "
+        "0.1 m of it), instead of taking one again once within 0.5 m of the target",
+    ),
+}
+
+
 # --- extraction: sweep outputs -> committed tables -----------------------------------------------
 
 
@@ -619,9 +639,11 @@ def _section_long(t: pd.DataFrame) -> tuple[list[str], dict[str, str]]:
     return lines, {"long": _verdict(held, len(ratios), detail + " (criterion >= 0.90)")}
 
 
-def _section_differences(t: pd.DataFrame, s: pd.DataFrame) -> list[str]:
+def _section_differences(t: pd.DataFrame, s: pd.DataFrame, tested: list[str]) -> list[str]:
     """Where the cost-based robots fall behind, what the tables say about why, and what is untested."""
     lines = ["## Where we differ, and the likely reasons", ""]
+    t = t[~t.sweep.isin(list(READINGS))]  # today's reading only (the others: 'Readings tested')
+    s = s[~s.sweep.isin(list(READINGS))] if "sweep" in s else s
     cost = t[t.algorithm == "cost_based"]
     fixed = t[t.algorithm == "fixed"]
     if cost.empty or fixed.empty:
@@ -653,15 +675,13 @@ def _section_differences(t: pd.DataFrame, s: pd.DataFrame) -> list[str]:
         "- Time to learn explains part of it at most: in 8-hour runs the second half still reaches only the ratio "
         "in 'Longer runs' of the best fixed L's.",
         "",
+        "Readings tested (section 'Readings tested'), each against today's in the conditions of Fig. 7's runs:",
+        "",
+        *(tested or ["- (none in the tables)"]),
+        "",
         "Untested readings that may matter (none was switched: each needs the runs again, which this machine's "
         "time did not allow):",
         "",
-        "- A returning robot counts objects again within 0.5 m of its target, so it can take the object it has just "
-        "dropped (with L = 0.5 m it leap-frogs one object to the nest); the paper's robot ignores objects on the "
-        "way and searches only at the target.",
-        "- New lengths join with a random cost in [0, 1) s, far below any measured cost: each is tried until its "
-        "estimate (1 - 0.75^k of the true cost after k updates) rises above the others', a long built-in "
-        "exploration the paper does not describe; costs on the scale of measured ones would explore less.",
         "- The index recomputed at the nest is the nearest L_i; the paper's 'a smaller L_i' may mean the next shorter "
         "one.",
         "- The grip wait (median 8 s) is added after the physical approach; the paper's samples span 'from the "
@@ -671,6 +691,81 @@ def _section_differences(t: pd.DataFrame, s: pd.DataFrame) -> list[str]:
         "",
     ]
     return lines
+
+
+def _section_readings(t: pd.DataFrame) -> tuple[list[str], list[str]]:
+    """Each reading tested against today's cost-based robots and the best fixed L of Fig. 7's runs, per
+    condition; and a line per reading for 'Where we differ'."""
+    lines = ["## Readings tested", ""]
+    basic = t[t.sweep == "pini2013_basic"]
+    present = [k for k in READINGS if (t.sweep == k).any()]
+    if not present:
+        return lines + [_not_run(f) for _, f, _, _ in READINGS.values()] + [""], []
+    lines += [
+        "Two readings of 'Where we differ' switched by a controller param, one at a time, each run in the "
+        "conditions and seeds of `fig7.toml`'s reduced runs (whose cost-based rows are today's reading and whose "
+        "fixed rows give the best fixed L); the default stays today's:",
+        "",
+    ]
+    for key in READINGS:
+        what, sweep_file, param, definition = READINGS[key]
+        ran = f"{_runs_note(t[t.sweep == key])}" if key in present else _not_run(sweep_file)
+        lines.append(f"- **{what}** (`{sweep_file}`, `{param}`): {definition}. {ran}.")
+    lines += [
+        "",
+        "Median per condition; 'of best fixed': the median over the best fixed L's median (criterion for 'near': "
+        ">= 0.90). The fixed L robots ran with today's readings (a reading B might move them too); with 2 seeds "
+        "a condition's difference smaller than its seeds' range is not a finding.",
+        "",
+        "| N | sigma | case | delivered | seeds' range | of best fixed | times lost | transfers per object | runs |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    conds = sorted({(n, sg) for k in present for n, sg in zip(t[t.sweep == k].N, t[t.sweep == k].sigma, strict=True)})
+    ratios: dict[str, list[tuple]] = {"cost-based": []}
+    for n, sg in conds:
+        here = basic[(basic.N == n) & (basic.sigma == sg)]
+        fixed = here[here.algorithm == "fixed"]
+        best_case = fixed.groupby("case").objects_delivered.median().idxmax() if len(fixed) else None
+        best = here[here.case == best_case].objects_delivered.median() if best_case else float("nan")
+        rows = [
+            (f"best fixed ({best_case})", None, here[here.case == best_case]),
+            ("cost-based (today)", "cost-based", here[here.case == "cost-based"]),
+        ]
+        for key in present:
+            sub = t[(t.sweep == key) & (t.N == n) & (t.sigma == sg)]
+            rows.append((f"cost-based, {READINGS[key][0]}", key, sub))
+        for label, key, g in rows:
+            if g.empty:
+                continue
+            med = g.objects_delivered.median()
+            ratio = med / best
+            if key:
+                ratios.setdefault(key, []).append((n, sg, ratio))
+            lines.append(
+                f"| {n} | {_sigma_label(sg)} | {label} | {med:.0f} | {g.objects_delivered.min():.0f}-"
+                f"{g.objects_delivered.max():.0f} | {ratio:.2f} | {g.times_lost.median():.0f} | "
+                f"{g.transfers_per_object.median():.2f} | {len(g)} |"
+            )
+    today = {(n, sg): r for n, sg, r in ratios["cost-based"]}
+    summary, tested = [], []
+    for key in present:
+        rs = ratios.get(key, [])
+        within = sum(r >= 0.9 for *_, r in rs)
+        better = sum(r > today.get((n, sg), np.inf) for n, sg, r in rs)
+        paired = [(today[(n, sg)], r) for n, sg, r in rs if (n, sg) in today]
+        change = "; ".join(
+            f"N = {n}, {_sigma_label(sg)} {today.get((n, sg), np.nan):.2f} -> {r:.2f}" for n, sg, r in rs
+        )
+        text = (
+            f"{READINGS[key][0]}: of the best fixed L, {change}; more than today in {better} of {len(paired)} "
+            f"conditions; within 10 % of the best fixed L in {within} of {len(rs)} (today: "
+            f"{sum(r >= 0.9 for r, _ in paired)})"
+        )
+        summary.append(f"- {text}.")
+        tested.append(f"- {READINGS[key][2]} ({text}).")
+    lines += ["", "What each reading changed (today -> reading B, delivered over the best fixed L's, medians):", ""]
+    lines += summary + [""]
+    return lines, tested
 
 
 def _section_fidelity(t: pd.DataFrame) -> tuple[list[str], str]:
@@ -714,6 +809,7 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
     expl, st_expl = _section_exploration(t, s, figures)
     long, st_long = _section_long(t)
     fid, st_fid = _section_fidelity(t)
+    readings, tested = _section_readings(t)
     status = {**st_basic, **st_env, **st_dist, **st_expl, **st_long}
     rows = [
         ("Fig. 7: best fixed L", "fig7_best_fixed"),
@@ -747,7 +843,7 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
     for label, key in rows:
         lines.append(f"| {label} | {PAPER[key]} | {status.get(key, 'not run')} |")
     lines += [f"| fidelity check | (ours) | {st_fid} |", ""]
-    lines += basic + long + env + dist + expl + fid + _section_differences(t, s)
+    lines += basic + long + env + dist + expl + fid + _section_differences(t, s, tested) + readings
     lines += [
         "## Readings where the paper is silent or ambiguous",
         "",
@@ -764,7 +860,8 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
         "- **The index recomputed at the nest**: L_np when the distance travelled exceeds every L_i "
         "(Delta (N - 1)), else the nearest L_i.",
         "- **Random initial costs**: uniform in [0, 1) s, far below any measured cost, so that a robot tries "
-        "every new length before it relies on its estimates (the paper does not give the range).",
+        "every new length before it relies on its estimates (the paper does not give the range); costs on the "
+        "measured scale (`initial_cost_mode = \"known_mean\"`) are tested in 'Readings tested'.",
         "- **Objects taken by others**: an object mark within 0.22 m of a blue LED ring (a robot approaching or "
         "carrying) is ignored; an approach that does not end in a grip within 30 s is given up and objects are "
         "ignored for 10 s.",
