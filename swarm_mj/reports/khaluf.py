@@ -118,7 +118,12 @@ def _plan_lines(p, names: list[str], paper_n_opt: list[int]) -> list[str]:
     return lines
 
 
-def _section_numerical(study: Path, figures: Path) -> list[str]:
+#: Fig. 5 counts as reproduced where every task's mean accomplished parts are within this
+#: fraction of its size ("within a few percent").
+MC_TOLERANCE = 0.05
+
+
+def _section_numerical(study: Path, figures: Path) -> tuple[list[str], str]:
     spec = load_plan_file(study / "numerical_example.toml")
     p = spec.plan()
     mc = simulate_plan(p, 500, 1, "idle")
@@ -136,7 +141,13 @@ def _section_numerical(study: Path, figures: Path) -> list[str]:
         + f" (figure `{fig.name}`). The paper's Fig. 5 shows every task reaching its size.",
         "",
     ]
-    return lines
+    share = mean / np.asarray(p.size, float)
+    verdict = "reproduced" if share.min() >= 1 - MC_TOLERANCE else "not"
+    status = (
+        f"{verdict} (mean accomplished parts {100 * share.min():.1f}-{100 * share.max():.1f} % of the sizes; "
+        f"criterion: every task within {100 * MC_TOLERANCE:.0f} %)"
+    )
+    return lines, status
 
 
 def _section_single(results: Path, study: Path) -> tuple[list[str], dict[str, tuple[np.ndarray, np.ndarray]]]:
@@ -327,7 +338,8 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
         "`runs/khaluf/results/` (figures go to the `--figures` folder).",
         "",
     ]
-    lines += _section_numerical(study, figures)
+    numerical, mc_status = _section_numerical(study, figures)
+    lines += numerical
     single, measured = _section_single(results, study)
     lines += single
     single_status = "not run"
@@ -362,7 +374,7 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
         "| result | status | runs behind it |",
         "|---|---|---|",
         "| Sect. 5 N_opt and matrices | reproduced (equal to the paper's) | the planner, no runs |",
-        "| Fig. 5 (Monte-Carlo) | see the numbers above | 500 repetitions, seed 1 |",
+        f"| Fig. 5 (Monte-Carlo) | {mc_status} | 500 repetitions, seed 1 |",
         f"| Sect. 6 single-robot mu, sigma | {single_status} | `results/single_robot.csv.gz` (1 run per task "
         "and fidelity) |",
         f"| Fig. 8 (swarm) | {status} | `results/swarm.csv.gz` |",
