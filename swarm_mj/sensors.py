@@ -21,12 +21,18 @@ fidelity robots' small tilts are ignored.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import mujoco
 import numba
 import numpy as np
 
 from swarm_mj.control import Blobs, Observation, RobotType
 from swarm_mj.geometry import Shapes, cast_rings, light_readings, nearest_targets
+
+if TYPE_CHECKING:
+    from swarm_mj.bodies import Group
+    from swarm_mj.world import World
 
 _jit = numba.njit(cache=True, nogil=True)
 
@@ -269,7 +275,7 @@ def last_readings(groups) -> dict[str, dict[str, np.ndarray]]:
     return {g.label: readings(g.last_obs) for g in groups if g.last_obs is not None}
 
 
-def proximity_mujoco(world, group) -> np.ndarray:
+def proximity_mujoco(world: World, group: Group) -> np.ndarray:
     """The proximity readings of ``group`` from the MJCF's rangefinder sensors (MuJoCo's own rays),
     without noise: (n, n_ir), m; kept for cross-checking the compiled casts (swarm_mj.geometry).
 
