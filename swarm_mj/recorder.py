@@ -3,10 +3,12 @@
     world/arena/floor, world/arena/walls     static geometry from the layout (interior walls
     world/arena/lights, world/arena/sources/<source>   included), logged once
     world/arena/zones/<zone>                 floor zones, at t = 0 and wherever they move
-    world/robots/<robot>                     pose (Transform3D) per sample
-    world/robots/<robot>/body                the robot's collision hull (static, from its model),
-                                             colour and label = state
-                                             (sent where the state changes)
+    world/robots                             every robot as one batch: its collision hull (a
+                                             cylinder sized from its model, static), placed per
+                                             sample; colour and label ("name: state") sent at
+                                             the samples where a state changes; instance i is
+                                             global robot i
+    world/robots/heading                     an arrow on each hull along the robot's heading
     world/robots/<robot>/senses/<sense>      readings, with --record-senses
     world/trails                             every robot's last TRAIL_SAMPLES positions, per sample
     world/objects                            object positions per sample
@@ -16,7 +18,9 @@
     events                                   grip, drop, transfer, task switch ... as a text log
     video                                    the rendered MP4, with --video
 
-Samples are buffered and sent in batches with ``send_columns`` on the ``sim_time`` timeline.
+Samples are buffered and sent in batches with ``send_columns`` on the ``sim_time`` timeline: a
+flush sends each entity once, whatever the number of robots (one entity per robot cost a send per
+robot and flush, a third of a 1000-robot run's wall time, and slows the viewer).
 """
 
 from __future__ import annotations
@@ -25,8 +29,10 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
 import rerun as rr
 import rerun.blueprint as rrb
+from rerun.encodings import Vec3DBatch
 
 from swarm_mj.arena import WALL_RGB
 from swarm_mj.world import World
@@ -62,6 +68,17 @@ PALETTE = np.array(
 
 def robot_path(name: str) -> str:
     return f"world/robots/{name}"
+
+
+def _strips(points: np.ndarray) -> pa.Array:
+    """(..., L, 3) points -> one line strip of L points per leading index, as Rerun's arrow type
+    (its own converter loops in Python per strip)."""
+    flat = np.ascontiguousarray(points, np.float32).reshape(-1, 3)
+    L = points.shape[-2]
+    k = len(flat) // L
+    values = Vec3DBatch(flat).as_arrow_array()
+    dtype = rr.components.LineStrip3DBatch._ARROW_DATATYPE
+    return pa.ListArray.from_arrays(pa.array(np.arange(0, k * L + 1, L, dtype=np.int32)), values, type=dtype)
 
 
 def blueprint(with_video: bool) -> rrb.Blueprint:
@@ -110,6 +127,7 @@ class Recorder:
         self._senses_t: list[float] = []
         self._history: list[np.ndarray] = []  # (N, 2) positions of the last samples sent, for trails
         self._last_state: np.ndarray | None = None  # (N,) states last sent
+        self._label_table: np.ndarray | None = None  # (N, states) of "name: state"
         self._layouts_sent = 0  # entries of world.layout_changes already logged
         self.events_sent = 0
         self._log_static()
@@ -163,22 +181,11 @@ class Recorder:
                 rr.Points3D(np.column_stack([pts, np.zeros(len(pts))]), radii=0.01, colors=[[0, 200, 0]]),
                 static=True,
             )
-        for grp in self.world.groups:
-            r = grp.rtype.body_radius
-            bottom, top = grp.rtype.hull
-            for name in grp.names:
-                rec.log(
-                    f"{robot_path(name)}/body",
-                    rr.Cylinders3D(
-                        lengths=[top - bottom], radii=[r], centers=[[0, 0, (top + bottom) / 2]], fill_mode="solid"
-                    ),
-                    static=True,
-                )
-                rec.log(
-                    f"{robot_path(name)}/heading",
-                    rr.Arrows3D(origins=[[0, 0, top]], vectors=[[1.3 * r, 0, 0]], colors=[[20, 20, 20]]),
-                    static=True,
-                )
+        radius = np.concatenate([np.full(g.n, g.rtype.body_radius) for g in self.world.groups])
+        bottom, top = (np.concatenate([np.full(g.n, g.rtype.hull[k]) for g in self.world.groups]) for k in (0, 1))
+        self._hull_mid, self._hull_top, self._radius = (bottom + top) / 2, top, radius
+        rec.log("world/robots", rr.Cylinders3D(lengths=top - bottom, radii=radius, fill_mode="solid"), static=True)
+        rec.log("world/robots/heading", rr.Arrows3D.from_fields(colors=[[20, 20, 20]]), static=True)
         self._log_zones(0.0, lay)
 
     def _log_zones(self, t: float, layout) -> None:
@@ -260,28 +267,36 @@ class Recorder:
             rec.send_columns(
                 "world/trails",
                 indexes=[rr.TimeColumn(TIMELINE, duration=times[a : a + TRAIL_CHUNK])],
-                columns=rr.LineStrips3D.columns(strips=strips.reshape(-1, TRAIL_SAMPLES, 3)).partition([N] * len(w)),
+                columns=rr.LineStrips3D.columns(strips=_strips(strips)).partition([N] * len(w)),
             )
-        # a robot's colour and label go out where its state changes (and with its first sample)
+        # every robot's hull at each sample; colours and labels at the samples where a state changes
+        yaw = poses[:, :, 2].reshape(-1)
+        centres = np.column_stack([poses[:, :, :2].reshape(-1, 2), np.tile(self._hull_mid, T)])
+        quats = np.column_stack([np.zeros((T * N, 2)), np.sin(yaw / 2), np.cos(yaw / 2)])  # xyzw
+        rec.send_columns(
+            "world/robots",
+            indexes=idx,
+            columns=rr.Cylinders3D.columns(centers=centres, quaternions=quats).partition([N] * T),
+        )
+        reach = 1.3 * np.tile(self._radius, T)
+        rec.send_columns(
+            "world/robots/heading",
+            indexes=idx,
+            columns=rr.Arrows3D.columns(
+                origins=np.column_stack([centres[:, :2], np.tile(self._hull_top, T)]),
+                vectors=np.column_stack([reach * np.cos(yaw), reach * np.sin(yaw), np.zeros(T * N)]),
+            ).partition([N] * T),
+        )
         before = states[:1] + 1 if self._last_state is None else self._last_state[None]
-        changed = np.diff(np.concatenate([before, states]), axis=0) != 0  # (T, N)
-        for i, name in enumerate(self.names):
-            p = poses[:, i]
-            trans = np.column_stack([p[:, :2], np.zeros(T)])
-            quat = np.column_stack([np.zeros(T), np.zeros(T), np.sin(p[:, 2] / 2), np.cos(p[:, 2] / 2)])  # xyzw
+        rows = np.flatnonzero((np.diff(np.concatenate([before, states]), axis=0) != 0).any(axis=1))
+        if len(rows):
+            st = states[rows]  # (R, N)
             rec.send_columns(
-                robot_path(name), indexes=idx, columns=rr.Transform3D.columns(translation=trans, quaternion=quat)
-            )
-            rows = np.flatnonzero(changed[:, i])
-            if len(rows) == 0:
-                continue
-            st = states[rows, i].astype(int)
-            group = self._group_of(i)
-            labels = [f"{name}: {group.controller.STATES[s] if s < len(group.controller.STATES) else s}" for s in st]
-            rec.send_columns(
-                f"{robot_path(name)}/body",
+                "world/robots",
                 indexes=[rr.TimeColumn(TIMELINE, duration=times[rows])],
-                columns=rr.Cylinders3D.columns(colors=PALETTE[st % len(PALETTE)], labels=labels),
+                columns=rr.Cylinders3D.columns(
+                    colors=PALETTE[st.reshape(-1) % len(PALETTE)], labels=self._labels(st).reshape(-1).tolist()
+                ).partition([N] * len(rows)),
             )
         self._last_state = states[-1].copy()
         objs = np.stack(self._objects)  # (T, M, 3)
@@ -305,7 +320,7 @@ class Recorder:
             "world/odometry_error",
             indexes=idx,
             columns=rr.LineStrips3D.columns(
-                strips=np.stack([true3, odo3], axis=2).reshape(-1, 2, 3), colors=np.tile(ODOMETRY_RGB, (T * N, 1))
+                strips=_strips(np.stack([true3, odo3], axis=2)), colors=np.tile(ODOMETRY_RGB, (T * N, 1))
             ).partition([N] * T),
         )
         for key in sorted({k for m in self._metrics for k in m}):
@@ -331,11 +346,18 @@ class Recorder:
         rec.flush()  # on disk: a killed run's recording is readable up to here
         self._flushed_at = time.monotonic()
 
-    def _group_of(self, i: int):
-        for g in self.world.groups:
-            if g.robots[0] <= i <= g.robots[-1]:
-                return g
-        raise IndexError(i)
+    def _labels(self, states: np.ndarray) -> np.ndarray:
+        """Labels "name: state" of every robot (columns) for rows of state indices."""
+        if self._label_table is None:
+            table = [[f"{name}: {s}" for s in g.controller.STATES] for g in self.world.groups for name in g.names]
+            width = max(len(t) for t in table)
+            self._label_table = np.array([t + [""] * (width - len(t)) for t in table], dtype=object)
+        table = self._label_table
+        known = states < table.shape[1]
+        out = table[np.arange(len(self.names))[None, :], np.where(known, states, 0)]
+        for r, i in zip(*np.nonzero(~known), strict=True):  # a state the controller does not name
+            out[r, i] = f"{self.names[i]}: {states[r, i]}"
+        return out
 
     def video(self, path: Path, frame_times: list[float]) -> None:
         """Log the MP4 as a video asset, its frames placed on the sim_time timeline."""

@@ -94,21 +94,20 @@ def test_recording_holds_the_trajectories(recorded):
 
     traj = pd.read_parquet(recorded / "trajectories.parquet")
     store = rc.RrdReader(recorded / "recording.rrd").stream().collect()
-    df = store.reader("sim_time", contents="/world/robots/**").to_pandas()
+    df = store.reader("sim_time", contents="/world/robots").to_pandas()
     robots = sorted(traj.robot.unique())
     assert len(robots) == 10
-    times = df["sim_time"].dt.total_seconds().to_numpy()
-    for name in robots:
-        col = f"/world/robots/{name}:Transform3D:translation"
-        quat = f"/world/robots/{name}:Transform3D:quaternion"
-        assert col in df.columns, f"no pose entity for {name}"
-        rows = df[col].notna().to_numpy()
-        xyz = np.stack([np.stack(v).reshape(3) for v in df.loc[rows, col]])
-        q = np.stack([np.stack(v).reshape(4) for v in df.loc[rows, quat]])
+    col, quat = "/world/robots:Cylinders3D:centers", "/world/robots:Cylinders3D:quaternions"
+    rows = df[col].notna().to_numpy()
+    times = df["sim_time"].dt.total_seconds().to_numpy()[rows]
+    xyz = np.stack([np.stack(v) for v in df.loc[rows, col]])  # (T, N, 3): instance i is robot i
+    q = np.stack([np.stack(v) for v in df.loc[rows, quat]])
+    assert xyz.shape[1] == len(robots)
+    for i, name in enumerate(robots):  # names sort in robot order here (one group)
         mine = traj[traj.robot == name].sort_values("t")
-        np.testing.assert_allclose(times[rows], mine.t.to_numpy(), atol=1e-6)
-        np.testing.assert_allclose(xyz[:, :2], mine[["x", "y"]].to_numpy(), atol=1e-5)
-        yaw = 2 * np.arctan2(q[:, 2], q[:, 3])
+        np.testing.assert_allclose(times, mine.t.to_numpy(), atol=1e-6)
+        np.testing.assert_allclose(xyz[:, i, :2], mine[["x", "y"]].to_numpy(), atol=1e-5)
+        yaw = 2 * np.arctan2(q[:, i, 2], q[:, i, 3])
         np.testing.assert_allclose(np.angle(np.exp(1j * (yaw - mine.yaw.to_numpy()))), 0, atol=1e-5)
     # trails: one strip per robot and sample, in robot order, ending at the robot's position
     trails = store.reader("sim_time", contents="/world/trails").to_pandas()
@@ -118,8 +117,19 @@ def test_recording_holds_the_trajectories(recorded):
     final = traj[traj.t == traj.t.max()].set_index("robot").loc[robots]
     assert len(ends) == len(robots)
     np.testing.assert_allclose(ends, final[["x", "y"]].to_numpy(), atol=1e-5)
-    # every robot's body has a colour (sent with its first sample and where its state changes)
-    assert all(df[f"/world/robots/{name}/body:Cylinders3D:colors"].notna().any() for name in robots)
+    # colours and labels (sent with the first sample and where a state changes) name each robot's state
+    labelled = df[df["/world/robots:Cylinders3D:labels"].notna()]
+    assert labelled.sim_time.iloc[0].total_seconds() == 0.0
+    for t, labels in zip(
+        labelled.sim_time.dt.total_seconds(), labelled["/world/robots:Cylinders3D:labels"], strict=True
+    ):
+        at = traj[np.isclose(traj.t, t)].set_index("robot").loc[robots]
+        assert list(labels) == [f"{n}: {s}" for n, s in zip(robots, at.state, strict=True)]
+    assert len(labelled["/world/robots:Cylinders3D:colors"].iloc[0]) == len(robots)
+    # headings: an arrow per robot along its yaw
+    heads = store.reader("sim_time", contents="/world/robots/heading").to_pandas()
+    vec = np.stack(heads["/world/robots/heading:Arrows3D:vectors"].dropna().iloc[-1])
+    np.testing.assert_allclose(np.arctan2(vec[:, 1], vec[:, 0]), final.yaw.to_numpy(), atol=1e-5)
 
 
 def test_recording_shows_where_odometry_puts_each_robot(recorded):

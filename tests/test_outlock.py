@@ -85,7 +85,7 @@ def test_a_killed_recording_run_leaves_no_dir_and_its_scratch_is_removed_next_ti
     import rerun.chunk as rc
 
     store = rc.RrdReader(scratch / "recording.rrd").stream().collect()
-    poses = store.reader("sim_time", contents="/world/robots/footbot_000").to_pandas()
+    poses = store.reader("sim_time", contents="/world/robots").to_pandas()
     assert len(poses) > 1 and poses.sim_time.max().total_seconds() > 0
     assert cli("run", SCENARIO, "--out", out, "--quiet", "--duration", "2") == 0
     assert f"removed {scratch}" in capsys.readouterr().err

@@ -66,13 +66,14 @@ def test_walls_include_the_interior_wall(recording):
 
 def test_hull_sized_from_the_model(recording):
     store, _ = recording
-    entity = "/world/robots/sbot_000/body"
+    entity = "/world/robots"
     df = store.reader(None, contents=entity).to_pandas()
     bottom, top = robot_type("sbot").hull
-    assert float(np.ravel(df[f"{entity}:Cylinders3D:lengths"].iloc[0])[0]) == pytest.approx(top - bottom, abs=1e-6)
-    assert float(np.ravel(df[f"{entity}:Cylinders3D:radii"].iloc[0])[0]) == pytest.approx(
-        robot_type("sbot").body_radius, abs=1e-6
-    )
+    lengths = np.ravel(df[f"{entity}:Cylinders3D:lengths"].dropna().iloc[0])
+    radii = np.ravel(df[f"{entity}:Cylinders3D:radii"].dropna().iloc[0])
+    assert len(lengths) == len(radii) == 4  # one hull per robot
+    np.testing.assert_allclose(lengths, top - bottom, atol=1e-6)
+    np.testing.assert_allclose(radii, robot_type("sbot").body_radius, atol=1e-6)
 
 
 def test_the_interface_is_logged_where_it_moves(recording):
