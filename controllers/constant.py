@@ -16,6 +16,7 @@ class Constant(Controller):
 
     STATES = ("driving",)
     PARAMS = {"left": 0.0, "right": 0.0}
+    # SENSES stays None (every sense is cast): calibration and tests read what it does not
 
     def step(self, obs: Observation) -> Command:
         n = obs.n

@@ -21,6 +21,7 @@ class RandomWalk(Controller):
 
     STATES = ("walking",)
     PARAMS = {"speed": 0.1, "turn_probability": 0.05, "max_turn_deg": 115.0}
+    SENSES = ("proximity",)
 
     def reset(self, ids=None) -> None:
         super().reset(ids)

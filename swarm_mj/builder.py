@@ -26,6 +26,7 @@ from swarm_mj.actuation import Actuators
 from swarm_mj.arena import ArenaLayout, build_arena
 from swarm_mj.bodies import Group, Objects
 from swarm_mj.config import Config, SwarmConfig
+from swarm_mj.control import SENSE_NAMES
 from swarm_mj.gripper import Grippers
 from swarm_mj.placement import sample_poses
 from swarm_mj.robots import attach_object, attach_robot, robot_type
@@ -240,6 +241,7 @@ def _group(
             sw.sensors.camera_range or rtype.camera_range,
             sw.sensors.max_blobs,
             seeding.stream(seed, f"sensors/{gi}"),
+            SENSE_NAMES if sw.controller_class.SENSES is None else sw.controller_class.SENSES,
         ),
         actuators=Actuators(
             rtype,

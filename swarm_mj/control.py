@@ -166,6 +166,10 @@ def check_known_keys(params: dict[str, Any], allowed: dict[str, Any], what: str)
     raise ValueError(f"{what}: unknown params {unknown}{hint} (allowed: {names})")
 
 
+#: The senses an ``Observation`` holds (``Controller.SENSES`` picks among them).
+SENSE_NAMES = ("proximity", "light", "ground", "camera")
+
+
 class Controller:
     """Base class of batched controllers.
 
@@ -173,6 +177,11 @@ class Controller:
     ``PARAMS`` (accepted parameters and their defaults), ``REPORTS`` (the named per-robot
     values ``report`` returns, with their meaning) and implement ``step``. ``check_params``
     runs when the scenario file is read, so a bad parameter fails before any run.
+
+    ``SENSES`` names the senses ``step`` reads, of ``SENSE_NAMES`` (None: all). The senses it
+    does not name are not cast (an observable's "not needed", as dm_control's): their readings
+    are nan (the camera: no blobs). Their noise is drawn all the same, so a group's noise
+    stream, and every trajectory, is the same whichever senses its controller reads.
 
     Args:
         n: number of robots in the group.
@@ -184,6 +193,7 @@ class Controller:
     STATES: tuple[str, ...] = ("default",)
     PARAMS: dict[str, Any] = {}
     REPORTS: dict[str, str] = {}
+    SENSES: tuple[str, ...] | None = None
 
     @classmethod
     def check_params(cls, params: dict[str, Any], n: int) -> dict[str, Any]:

@@ -13,7 +13,7 @@ import name, or a ``.py`` file) registers the classes in its module-level dicts 
 and ``SCENARIOS``. A scenario file only names things; it never names code to load. A name
 registered twice is an error that names both origins. Each class is checked when it is
 registered: the right base class, ``PARAMS`` a dict of parameter names to defaults, and (for
-controllers) ``STATES`` names and ``REPORTS`` meanings as strings.
+controllers) ``STATES`` names, ``REPORTS`` meanings as strings and ``SENSES`` among the senses.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
 
-from swarm_mj.control import Controller
+from swarm_mj.control import SENSE_NAMES, Controller
 from swarm_mj.scenarios.base import Scenario
 
 #: The origin of the entries this package registers.
@@ -115,6 +115,10 @@ def _check_schema(cls: type, where: str) -> None:
         named = isinstance(reports, dict) and all(isinstance(k, str) and isinstance(v, str) for k, v in reports.items())
         if not named:
             raise PluginError(f"{where}: REPORTS must be a dict of value names to their meanings (got {reports!r})")
+        senses = cls.SENSES
+        if senses is not None and not (isinstance(senses, tuple) and set(senses) <= set(SENSE_NAMES)):
+            allowed = ", ".join(SENSE_NAMES)
+            raise PluginError(f"{where}: SENSES must be None (all) or a tuple of {allowed} (got {senses!r})")
 
 
 CONTROLLERS = Registry("controller", "swarm_mj.controllers", Controller, "CONTROLLERS")

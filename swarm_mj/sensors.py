@@ -27,7 +27,7 @@ import mujoco
 import numba
 import numpy as np
 
-from swarm_mj.control import Blobs, Observation, RobotType
+from swarm_mj.control import SENSE_NAMES, Blobs, Observation, RobotType
 from swarm_mj.geometry import Shapes, cast_rings, light_readings, nearest_targets
 
 if TYPE_CHECKING:
@@ -98,6 +98,8 @@ class GroupSenses:
         camera_range: camera range, m; may be changed during a run.
         max_blobs: blobs kept per robot.
         rng: the group's sensor-noise generator.
+        reads: the senses the group's controller reads (``Controller.SENSES``); the others are
+            not cast, read nan (the camera: no blobs), and draw their noise all the same.
     """
 
     def __init__(
@@ -108,8 +110,10 @@ class GroupSenses:
         camera_range: float,
         max_blobs: int,
         rng: np.random.Generator,
+        reads: tuple[str, ...] = SENSE_NAMES,
     ):
         self.rtype = rtype
+        self.reads = frozenset(reads)
         self.robots = robots
         self.noise = noise
         self.camera_range = camera_range
@@ -125,8 +129,15 @@ class GroupSenses:
         level = self.noise[sense]
         return self.rng.uniform(-level, level, size=shape) if level > 0 else None
 
+    def _unread(self, sense: str, shape: tuple[int, int]) -> np.ndarray:
+        """A sense the controller does not read: its noise drawn (the stream stays the same), nan."""
+        self._draws(sense, shape)
+        return np.full(shape, np.nan)
+
     def proximity(self, poses: np.ndarray, shapes: Shapes) -> np.ndarray:
         rt = self.rtype
+        if "proximity" not in self.reads:
+            return self._unread("proximity", (len(poses), rt.n_proximity))
         dist = cast_rings(
             poses, self.robots, self._ir_xy, self._ir_dir, rt.proximity_range, shapes.circle_args(), shapes.wall_args()
         )
@@ -136,6 +147,8 @@ class GroupSenses:
         rt = self.rtype
         if len(lights) == 0:
             return np.zeros((len(poses), rt.n_proximity))
+        if "light" not in self.reads:
+            return self._unread("light", (len(poses), rt.n_proximity))
         out = light_readings(
             poses,
             self._ir_height,
@@ -150,6 +163,8 @@ class GroupSenses:
 
     def ground(self, poses: np.ndarray, layout) -> np.ndarray:
         rt = self.rtype
+        if "ground" not in self.reads:
+            return self._unread("ground", (len(poses), rt.n_ground))
         grey = layout.grey_at(_sensor_points(poses, rt.ground_pos)).reshape(len(poses), rt.n_ground)
         return _noisy(grey, self._draws("ground", grey.shape), 0.0, 1.0, np.nan, np.nan)
 
@@ -164,8 +179,11 @@ class GroupSenses:
         """Blobs from ``targets`` (T, 3 positions), skipping targets owned by the robot itself;
         walls hide targets, robots do not."""
         rt, k, n = self.rtype, self.max_blobs, len(poses)
-        if len(targets) == 0 or k == 0:
-            return Blobs(np.full((n, k), np.inf), np.zeros((n, k)), np.zeros((n, k, 3)), np.zeros((n, k), bool))
+        nothing = Blobs(np.full((n, k), np.inf), np.zeros((n, k)), np.zeros((n, k, 3)), np.zeros((n, k), bool))
+        read = "camera" in self.reads
+        noisy = self.noise["camera_distance_sd"] > 0 or self.noise["camera_distance"] > 0
+        if len(targets) == 0 or k == 0 or not (read or noisy):
+            return nothing
         idx, dist, bearing = nearest_targets(
             poses, rt.camera_height, self.robots, float(self.camera_range), k, targets, target_owner, shapes.wall_args()
         )
@@ -174,6 +192,8 @@ class GroupSenses:
         if self.noise["camera_distance_sd"] > 0:
             d = d + self.rng.normal(0.0, self.noise["camera_distance_sd"], size=d.shape)
         dist[valid] = _noisy(d, self._draws("camera_distance", d.shape), 0.0, np.inf, np.nan, np.nan)
+        if not read:  # cast only for its noise draws, whose number is the blobs seen
+            return nothing
         colour = np.where(valid[..., None], target_colour[idx], 0.0)
         return Blobs(dist, bearing, colour, valid)
 

@@ -8,7 +8,7 @@ import pytest
 from conftest import drive, make_world
 
 from swarm_mj.config import validate
-from swarm_mj.control import Command
+from swarm_mj.control import SENSE_NAMES, Command
 from swarm_mj.sensors import proximity_mujoco
 from swarm_mj.world import World
 
@@ -269,3 +269,54 @@ def test_a_controller_cannot_reach_world_state():
     obs2.grip_result[...] = 99
     np.testing.assert_array_equal(world.groups[0].actuators.odometry, odometry)
     assert np.all(world.groups[0].actuators.grip_result != 99)
+
+
+def _walkers(reads=None):
+    data = {
+        "run": {"seed": 5},
+        "arena": {"preset": "pini2013"},
+        "swarm": [
+            {
+                "robot": "footbot",
+                "count": 12,
+                "start_zone": "arena",
+                "fidelity": "fast",
+                "controller": "random_walk",
+                "sensors": {"noise": "pini2013"},
+            }
+        ],
+    }
+    world = World(validate(data))
+    if reads is not None:
+        world.groups[0].senses.reads = frozenset(reads)
+    return world
+
+
+def test_senses_a_controller_does_not_read_are_not_cast_but_draw_their_noise():
+    """random_walk reads proximity only: light, ground and camera read nan / no blobs, and the run
+    is bit for bit the run with every sense cast (the unread senses' noise is still drawn)."""
+    lean, full = _walkers(), _walkers(reads=SENSE_NAMES)
+    assert lean.groups[0].senses.reads == {"proximity"}
+    for w in (lean, full):
+        w.run(20.0)
+    np.testing.assert_array_equal(lean.data.qpos, full.data.qpos)
+    a, b = lean.groups[0].last_obs, full.groups[0].last_obs
+    np.testing.assert_array_equal(a.proximity, b.proximity)
+    assert np.isnan(a.light).all() and np.isnan(a.ground).all() and not a.blobs.valid.any()
+    assert np.isfinite(b.light).all() and np.isfinite(b.ground).all()
+    # the noise drawn for what is not read is what keeps the streams together
+    skipped = _walkers(reads=("proximity",))
+    skipped.groups[0].senses._unread = lambda sense, shape: np.full(shape, np.nan)
+    skipped.run(20.0)
+    assert not np.array_equal(skipped.data.qpos, lean.data.qpos)
+
+
+def test_a_controller_declaring_an_unknown_sense_is_refused():
+    from swarm_mj.control import Controller
+    from swarm_mj.registry import PluginError, _check_schema
+
+    class Sniffer(Controller):
+        SENSES = ("proximity", "smell")
+
+    with pytest.raises(PluginError, match=r"SENSES must be None \(all\) or a tuple of proximity, light, ground"):
+        _check_schema(Sniffer, "plugin x: controller sniffer")
