@@ -75,3 +75,18 @@ def test_the_orthographic_overhead_camera_frames_the_whole_floor():
     seen = width * FRAME_MARGIN * max(1.0, 10.0 / (width / height)) * (width / height) / width  # metres across
     expected_column = width / 2 + (0.5 - 5.0) / seen * width
     assert abs(red[:, 1].mean() - expected_column) < 4, (red[:, 1].mean(), expected_column)
+
+
+def test_each_robot_spec_is_a_fresh_copy():
+    """robot_spec hands out copies of a spec built once: changing one changes no other robot."""
+    from swarm_mj.fidelity import LEVELS
+    from swarm_mj.robots import robot_spec
+
+    a, b = (robot_spec("footbot", LEVELS["fast"], physics_only=True) for _ in range(2))
+    assert a is not b
+    a.geoms[0].size[0] = 9.0
+    assert b.geoms[0].size[0] != 9.0
+    assert robot_spec("footbot", LEVELS["fast"], physics_only=True).geoms[0].size[0] != 9.0
+    world, again = make_world(), make_world()  # two builds in one process compile the same model
+    assert world.model.nbody == again.model.nbody
+    np.testing.assert_array_equal(world.model.geom_size, again.model.geom_size)
