@@ -127,7 +127,6 @@ class Recorder:
         self._senses_t: list[float] = []
         self._history: list[np.ndarray] = []  # (N, 2) positions of the last samples sent, for trails
         self._last_state: np.ndarray | None = None  # (N,) states last sent
-        self._label_table: np.ndarray | None = None  # (N, states) of "name: state"
         self._layouts_sent = 0  # entries of world.layout_changes already logged
         self.events_sent = 0
         self._log_static()
@@ -295,7 +294,8 @@ class Recorder:
                 "world/robots",
                 indexes=[rr.TimeColumn(TIMELINE, duration=times[rows])],
                 columns=rr.Cylinders3D.columns(
-                    colors=PALETTE[st.reshape(-1) % len(PALETTE)], labels=self._labels(st).reshape(-1).tolist()
+                    colors=PALETTE[st.reshape(-1) % len(PALETTE)],
+                    labels=(np.array(self.names, dtype=object) + ": " + self.world.state_text(st)).ravel().tolist(),
                 ).partition([N] * len(rows)),
             )
         self._last_state = states[-1].copy()
@@ -345,19 +345,6 @@ class Recorder:
         self._senses, self._senses_t = [], []
         rec.flush()  # on disk: a killed run's recording is readable up to here
         self._flushed_at = time.monotonic()
-
-    def _labels(self, states: np.ndarray) -> np.ndarray:
-        """Labels "name: state" of every robot (columns) for rows of state indices."""
-        if self._label_table is None:
-            table = [[f"{name}: {s}" for s in g.controller.STATES] for g in self.world.groups for name in g.names]
-            width = max(len(t) for t in table)
-            self._label_table = np.array([t + [""] * (width - len(t)) for t in table], dtype=object)
-        table = self._label_table
-        known = states < table.shape[1]
-        out = table[np.arange(len(self.names))[None, :], np.where(known, states, 0)]
-        for r, i in zip(*np.nonzero(~known), strict=True):  # a state the controller does not name
-            out[r, i] = f"{self.names[i]}: {states[r, i]}"
-        return out
 
     def video(self, path: Path, frame_times: list[float]) -> None:
         """Log the MP4 as a video asset, its frames placed on the sim_time timeline."""

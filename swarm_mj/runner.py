@@ -89,7 +89,6 @@ class Sampler:
     ):
         self.world = world
         self.names = [n for g in world.groups for n in g.names]
-        self.state_names = [g.controller.STATES for g in world.groups for _ in g.names]
         self.trajectories_path, self.metrics_path, self.chunk = trajectories_path, metrics_path, chunk
         self._writer: pq.ParquetWriter | None = None
         self._csv_header = True
@@ -152,13 +151,7 @@ class Sampler:
         """The trajectories held in memory (all of them, unless streaming)."""
         T, N = len(self.t), len(self.names)
         poses, odom = np.stack(self.poses), np.stack(self.odometry)
-        states = np.stack(self.states)
-        state_text = np.array(
-            [
-                [self.state_names[i][s] if s < len(self.state_names[i]) else str(s) for i, s in enumerate(row)]
-                for row in states
-            ]
-        )
+        state_text = self.world.state_text(np.stack(self.states)).astype(str)
         return pa.table(
             {
                 "t": np.repeat(np.round(self.t, 9), N),

@@ -150,6 +150,23 @@ class World:
         """Scenario logic moved bodies within a tick: the next ``shapes`` call recomputes."""
         self._snapshot = None
 
+    @functools.cached_property
+    def _state_table(self) -> np.ndarray:
+        table = [list(g.controller.STATES) for g in self.groups for _ in g.names]
+        width = max(len(t) for t in table)
+        return np.array([t + [""] * (width - len(t)) for t in table], dtype=object)
+
+    def state_text(self, states: np.ndarray) -> np.ndarray:
+        """Names of state indices (..., N) of every robot (global order), by its controller's
+        ``STATES``; an index the controller does not name reads as the number."""
+        states = np.asarray(states)
+        table = self._state_table
+        known = states < table.shape[1]
+        out = table[np.arange(table.shape[0]), np.where(known, states, 0)]
+        for at in zip(*np.nonzero(~known), strict=True):
+            out[at] = str(states[at])
+        return out
+
     def robot_name(self, index: int) -> str:
         """Name of global robot ``index`` (e.g. "footbot_007")."""
         for g in self.groups:

@@ -117,3 +117,12 @@ def test_a_finished_recording_passes_rerun_verify(recording):
     done = subprocess.run([str(binary), "rrd", "verify", str(out / "recording.rrd")], capture_output=True, text=True)
     assert done.returncode == 0, done.stdout + done.stderr
     assert "verified without error" in done.stdout + done.stderr
+
+
+def test_state_text_names_each_robots_state_and_numbers_what_it_does_not_name():
+    from conftest import make_world
+
+    world = make_world(poses=[[1.0, 2.5, 0.0], [1.5, 2.5, 0.0]])
+    names = world.groups[0].controller.STATES
+    text = world.state_text(np.array([[0, 0], [0, len(names) + 2]]))
+    assert text.tolist() == [[names[0], names[0]], [names[0], str(len(names) + 2)]]
