@@ -151,18 +151,22 @@ class Sampler:
         """The trajectories held in memory (all of them, unless streaming)."""
         T, N = len(self.t), len(self.names)
         poses, odom = np.stack(self.poses), np.stack(self.odometry)
-        state_text = self.world.state_text(np.stack(self.states)).astype(str)
+        # dictionary columns built directly (as dictionary_encode builds them: values in order of
+        # first appearance, int32 indices); converting T x N strings cost more than the rest
+        codes, states = pd.factorize(self.world.state_text(np.stack(self.states)).ravel())
         return pa.table(
             {
                 "t": np.repeat(np.round(self.t, 9), N),
-                "robot": pa.array(np.tile(self.names, T)).dictionary_encode(),
+                "robot": pa.DictionaryArray.from_arrays(
+                    np.tile(np.arange(N, dtype=np.int32), T), pa.array(self.names, pa.string())
+                ),
                 "x": poses[:, :, 0].ravel(),
                 "y": poses[:, :, 1].ravel(),
                 "yaw": poses[:, :, 2].ravel(),
                 "odom_x": odom[:, :, 0].ravel(),
                 "odom_y": odom[:, :, 1].ravel(),
                 "odom_yaw": odom[:, :, 2].ravel(),
-                "state": pa.array(state_text.ravel()).dictionary_encode(),
+                "state": pa.DictionaryArray.from_arrays(codes.astype(np.int32), pa.array(states, pa.string())),
                 "carrying": np.stack(self.carrying).ravel(),
             }
         )
