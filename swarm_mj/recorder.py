@@ -13,6 +13,7 @@
     world/trails                             every robot's last TRAIL_SAMPLES positions, per sample
     world/objects                            object positions per sample
     world/odometry                           where each robot's odometry puts it, per sample
+                                             (labelled with the robot's name, static)
     world/odometry_error                     a line from each robot to that estimate, per sample
     metrics/<name>                           the scenario's metrics, per sample
     events                                   grip, drop, transfer, task switch ... as a text log
@@ -185,6 +186,8 @@ class Recorder:
         self._hull_mid, self._hull_top, self._radius = (bottom + top) / 2, top, radius
         rec.log("world/robots", rr.Cylinders3D(lengths=top - bottom, radii=radius, fill_mode="solid"), static=True)
         rec.log("world/robots/heading", rr.Arrows3D.from_fields(colors=[[20, 20, 20]]), static=True)
+        # the robots' names on their odometry estimates (shown on hover: follow one robot's estimate)
+        rec.log("world/odometry", rr.Points3D.from_fields(labels=self.names, show_labels=False), static=True)
         self._log_zones(0.0, lay)
 
     def _log_zones(self, t: float, layout) -> None:

@@ -159,6 +159,9 @@ def test_recording_shows_where_odometry_puts_each_robot(recorded):
     np.testing.assert_allclose(last, expected, atol=2e-3)
     error = np.linalg.norm(last - end[["x", "y"]].to_numpy(), axis=1)
     assert np.median(error) > 0.01  # drift: the estimate is not the truth
+    # each estimate carries its robot's name: one robot's can be followed in the viewer
+    static = store.reader(None, contents="/world/odometry").to_pandas()
+    assert list(static["/world/odometry:Points3D:labels"].dropna().iloc[0]) == robots
 
 
 def _read_video(path: Path) -> tuple[list[np.ndarray], dict]:
