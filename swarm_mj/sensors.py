@@ -130,8 +130,15 @@ class GroupSenses:
         return self.rng.uniform(-level, level, size=shape) if level > 0 else None
 
     def _unread(self, sense: str, shape: tuple[int, int]) -> np.ndarray:
-        """A sense the controller does not read: its noise drawn (the stream stays the same), nan."""
-        self._draws(sense, shape)
+        """A sense the controller does not read: nan, and its noise stream moved on as its draws
+        would move it (PCG64 draws one 64-bit word per uniform double, so ``advance`` skips them
+        without making them: 24,000 draws a tick at 1000 robots)."""
+        if self.noise[sense] > 0:
+            n = shape[0] * shape[1]
+            if isinstance(self.rng.bit_generator, np.random.PCG64):
+                self.rng.bit_generator.advance(n)
+            else:
+                self._draws(sense, shape)
         return np.full(shape, np.nan)
 
     def proximity(self, poses: np.ndarray, shapes: Shapes) -> np.ndarray:
