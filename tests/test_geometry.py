@@ -88,10 +88,11 @@ def brute_hidden(eyes, light, owner, shapes):
     return (hit & ~skip).any(axis=1)
 
 
-@pytest.mark.parametrize("seed, n", [(0, 400), (1, 400), (2, 50)])
+@pytest.mark.parametrize("seed, n", [(0, 400), (1, 400), (2, 50), (3, 150)])
 def test_long_sight_lines_match_brute_force(seed, n):
     """Light across the whole crowd: a robot reads the light exactly where brute force finds
-    no circle (other than itself and objects) between its eye and the light."""
+    no circle (other than itself and objects) between its eye and the light; 400 circles walk
+    the grid, 150 (binned, below LINE_GRID_FROM) and 50 (unbinned) test each circle."""
     shapes = crowd(seed, n)
     robots = np.flatnonzero(shapes.owner >= 0)
     poses = np.column_stack([shapes.centres[robots], np.zeros(len(robots))])
