@@ -23,12 +23,10 @@ import numpy as np
 
 #: Smallest grid cell, m: about a robot's diameter plus its proximity range.
 MIN_CELL = 0.25
-#: From this many circles on they are binned; below, testing them all is cheaper (a sight line
-#: across the Pini arena visits ~150 cells, more than its 25 circles).
-GRID_FROM = 64
-#: Sight lines walk the grid only from this many circles on: a line across the Pini arena visits
-#: a few hundred cells, more than testing 65 circles one by one (its 20 robots, 45 objects).
-LINE_GRID_FROM = 256
+#: From this many circles on they are binned; below, testing them all is cheaper: a sight line
+#: across the Pini arena visits a few hundred cells, more than testing its 65 circles (20 robots,
+#: 45 objects) one by one, and binning them cost 28 us a tick, more than every ring's rays.
+GRID_FROM = 256
 
 
 @dataclass
@@ -303,14 +301,14 @@ def _circle_blocks(p, q, length, cx, cy, r, top):
 @_jit
 def _circles_block(p, q, skip_a, skip_b, circles):
     """Whether a circle not owned by ``skip_a`` or ``skip_b`` blocks the sight line p -> q: below
-    ``LINE_GRID_FROM`` circles each one near the line's box is tested; from there the line is
-    walked in steps of one cell, testing the 3 x 3 cells around each step (every circle within a
+    ``GRID_FROM`` circles each one near the line's box is tested; from there the line is walked
+    in steps of one cell, testing the 3 x 3 cells around each step (every circle within a
     radius of the line lies there, as a cell is at least two radii wide)."""
     centres, radii, heights, owner, lo, cell, nx, ny, start, items = circles
     length = math.hypot(q[0] - p[0], q[1] - p[1])
     if length < 1e-12 or len(radii) == 0:
         return False
-    if len(radii) < LINE_GRID_FROM:  # every circle once (the same answer, fewer tests)
+    if nx * ny == 1:  # not binned: every circle near the line's box
         x0, x1 = min(p[0], q[0]), max(p[0], q[0])
         y0, y1 = min(p[1], q[1]), max(p[1], q[1])
         for m in range(len(radii)):

@@ -92,7 +92,7 @@ def brute_hidden(eyes, light, owner, shapes):
 def test_long_sight_lines_match_brute_force(seed, n):
     """Light across the whole crowd: a robot reads the light exactly where brute force finds
     no circle (other than itself and objects) between its eye and the light; 400 circles walk
-    the grid, 150 (binned, below LINE_GRID_FROM) and 50 (unbinned) test each circle."""
+    the grid, 150 and 50 (not binned) test each circle near the line."""
     shapes = crowd(seed, n)
     robots = np.flatnonzero(shapes.owner >= 0)
     poses = np.column_stack([shapes.centres[robots], np.zeros(len(robots))])
