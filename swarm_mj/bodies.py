@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -58,3 +59,8 @@ class Objects:
     @property
     def n(self) -> int:
         return len(self.names)
+
+    @functools.cached_property
+    def xyz_adr(self) -> np.ndarray:
+        """(M, 3) qpos addresses of each object's position."""
+        return self.qpos_adr[:, None] + np.arange(3)

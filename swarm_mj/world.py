@@ -136,7 +136,7 @@ class World:
 
     def object_positions(self) -> np.ndarray:
         """World truth: (M, 3) object positions, m."""
-        return self.data.qpos[self.objects.qpos_adr[:, None] + np.arange(3)].copy()
+        return self.data.qpos[self.objects.xyz_adr]  # fancy indexing: a copy
 
     def shapes(self) -> tuple[np.ndarray, Shapes]:
         """All robot poses and the obstacles for the senses, computed once per tick."""
