@@ -111,7 +111,10 @@ class PartitionForaging(Scenario):
     def _refill(self, world: World) -> None:
         """A source position whose object has left gets one from the stock once it is clear."""
         pos = world.object_positions()[:, :2]
-        for k in range(len(self.slot_pos)):
+        # slots whose object is well inside them need no exact test (most slots, most ticks)
+        gap2 = ((pos[self.slot_obj] - self.slot_pos) ** 2).sum(axis=1)
+        settled = (self.slot_obj >= 0) & (gap2 < (0.99 * SLOT_LEFT) ** 2)
+        for k in np.flatnonzero(~settled):
             o = self.slot_obj[k]
             if o >= 0 and np.linalg.norm(pos[o] - self.slot_pos[k]) < SLOT_LEFT:
                 continue
