@@ -180,8 +180,8 @@ class Controller:
 
     ``SENSES`` names the senses ``step`` reads, of ``SENSE_NAMES`` (None: all). The senses it
     does not name are not cast (an observable's "not needed", as dm_control's): their readings
-    are nan (the camera: no blobs). Their noise is drawn all the same, so a group's noise
-    stream, and every trajectory, is the same whichever senses its controller reads.
+    are nan (the camera: no blobs). Their noise stream moves on as their draws would move it,
+    so a group's noise, and every trajectory, is the same whichever senses its controller reads.
 
     Args:
         n: number of robots in the group.

@@ -99,7 +99,7 @@ class GroupSenses:
         max_blobs: blobs kept per robot.
         rng: the group's sensor-noise generator.
         reads: the senses the group's controller reads (``Controller.SENSES``); the others are
-            not cast, read nan (the camera: no blobs), and draw their noise all the same.
+            not cast, read nan (the camera: no blobs), and move their noise stream on as their draws would.
     """
 
     def __init__(

@@ -294,7 +294,7 @@ def _walkers(reads=None):
 
 def test_senses_a_controller_does_not_read_are_not_cast_but_draw_their_noise():
     """random_walk reads proximity only: light, ground and camera read nan / no blobs, and the run
-    is bit for bit the run with every sense cast (the unread senses' noise is still drawn)."""
+    is bit for bit the run with every sense cast (the unread senses' noise streams move on as if drawn)."""
     lean, full = _walkers(), _walkers(reads=SENSE_NAMES)
     assert lean.groups[0].senses.reads == {"proximity"}
     for w in (lean, full):
