@@ -45,6 +45,13 @@ COST_BASED, FIXED, NEVER, RANDOM_INIT = range(4)
 #: How a new L_i's cost is initialised (``initial_cost_mode``).
 INITIAL_COST_MODES = ("uniform", "known_mean")
 UNIFORM, KNOWN_MEAN = range(2)
+#: Which L_i the index recomputed at the nest is (``nest_index``): the nearest to the distance
+#: travelled, or the next shorter one (the longest L_i not beyond it).
+NEST_INDEX_MODES = ("nearest", "shorter")
+NEAREST, SHORTER = range(2)
+#: Where the drawn grip time starts (``grip_time_from``): when the robot has reached the object
+#: (the wait is added after the approach), or when it perceived it (the approach is part of it).
+GRIP_TIME_FROM = ("arrival", "perception")
 
 #: Largest number of entries of a cost table (L_np and L_1 ... L_{MAX_L - 1}).
 MAX_L = 64
@@ -90,6 +97,7 @@ MEMORY = np.dtype(
         ("need_grip_time", np.bool_),  # a grip wait starts this cycle: the controller draws it
         ("lost", np.int32),  # times lost so far
         ("rw_time", np.float64),  # random walk so far, s (lost or searching before any object)
+        ("t_seen", np.float64),  # s since the object approached or gripped now was perceived
     ],
     align=True,
 )
@@ -141,14 +149,16 @@ def epsilon_greedy(costs: np.ndarray, count: int, epsilon: float, u_explore: flo
 
 
 @numba.njit(cache=True, nogil=True)
-def travelled_index(distance: float, d_hat: float, delta: float) -> int:
+def travelled_index(distance: float, d_hat: float, delta: float, shorter: bool = False) -> int:
     """Pini 2013, Sect. 3.2.2: the index of 𝕃 recomputed from the distance actually travelled
     when the robot reached the nest: L_np (0) when it is longer than every L_i (more than
-    Δ (N - 1)), else the nearest L_i = Δ i."""
+    Δ (N - 1)), else the nearest L_i = Δ i; with ``shorter`` the next shorter one instead (the
+    longest L_i not beyond the distance: the paper's "a smaller L_i"); at least L_1."""
     n = partition_count(d_hat, delta)
     if distance > delta * (n - 1):
         return 0
-    return min(max(int(math.floor(distance / delta + 0.5)), 1), n - 1)
+    offset = 1e-9 if shorter else 0.5
+    return min(max(int(math.floor(distance / delta + offset)), 1), n - 1)
 
 
 def partition_length(index: int, d_hat: float, delta: float = 0.5) -> float:
@@ -197,6 +207,7 @@ class Params(NamedTuple):
     d_hat_margin: float  # random_init: D̂ = (1 + margin) d after the first trip
     initial_cost_mode: int  # UNIFORM or KNOWN_MEAN
     ignore_objects_on_return: bool  # objects count only from the neighbourhood search on
+    nest_index: int  # NEAREST or SHORTER
 
 
 class Outputs(NamedTuple):
@@ -226,6 +237,13 @@ class TaskPartition(Controller):
         ignore_objects_on_return: false: a returning robot takes objects again once within
             search_radius of its target; true: it ignores every object until the neighbourhood
             search at the target starts (within 0.1 m of it).
+        nest_index: the index recomputed at the nest from the distance travelled (cost_based):
+            "nearest" (the L_i nearest to it) or "shorter" (the next shorter L_i: the longest not
+            beyond it, at least L_1); L_np either way when the distance exceeds every L_i.
+        grip_time_from: "arrival" (the drawn grip time is waited after the robot reached the
+            object) or "perception" (the draw spans from the moment the object was perceived to
+            the grip, as the paper's samples do: the wait after arriving is the draw less the time
+            spent since then, at least 0).
         random_init_margin: random_init adds this fraction to its first D̂ (0.1).
         speed: cruise speed, m/s (0.1).
         turn_probability, max_turn_deg: random walk: a new direction within +- max_turn_deg of the
@@ -248,6 +266,8 @@ class TaskPartition(Controller):
         "initial_cost": [0.0, 1.0],
         "initial_cost_mode": "uniform",
         "ignore_objects_on_return": False,
+        "nest_index": "nearest",
+        "grip_time_from": "arrival",
         "random_init_margin": 0.1,
         "speed": 0.1,
         "turn_probability": 0.05,
@@ -292,6 +312,9 @@ class TaskPartition(Controller):
             raise ValueError(
                 f"controller param ignore_objects_on_return = {full['ignore_objects_on_return']!r}: true or false"
             )
+        for key, allowed in (("nest_index", NEST_INDEX_MODES), ("grip_time_from", GRIP_TIME_FROM)):
+            if full[key] not in allowed:
+                raise ValueError(f"controller param {key} = {full[key]!r}: allowed {', '.join(allowed)}")
         lo, hi = full["initial_cost"]
         if not 0 <= lo < hi:
             raise ValueError(f"controller param initial_cost = {full['initial_cost']!r}: [low, high), 0 <= low < high")
@@ -398,6 +421,7 @@ class TaskPartition(Controller):
             float(p["random_init_margin"]),
             INITIAL_COST_MODES.index(p["initial_cost_mode"]),
             bool(p["ignore_objects_on_return"]),
+            NEST_INDEX_MODES.index(p["nest_index"]),
         )
         _step(sense, self.memory, self.cost, self.measured, params, out)
         m = self.memory
@@ -407,7 +431,10 @@ class TaskPartition(Controller):
         gripping = np.flatnonzero(m["need_grip_time"])
         if len(gripping):
             med, sd, lo, hi = p["grip_time"]
-            m["grip_wait"][gripping] = np.clip(med * np.exp(sd * self.rng.standard_normal(len(gripping))), lo, hi)
+            drawn = np.clip(med * np.exp(sd * self.rng.standard_normal(len(gripping))), lo, hi)
+            if p["grip_time_from"] == "perception":  # the approach since perceiving it is part of the draw
+                drawn = np.maximum(drawn - m["t_seen"][gripping], 0.0)
+            m["grip_wait"][gripping] = drawn
         leds = np.where(out.blue[:, None], np.array([0.0, 0.0, 1.0]), 0.0)
         return Command(left=out.left, right=out.right, grip=out.grip, release=out.release, leds=leds)
 
@@ -473,6 +500,7 @@ def _transitions(i, r, cost, measured, sense, params, out):
         r.back_to = s
         _set_state(r, APPROACH)
         r.unseen = 0.0
+        r.t_seen = 0.0
     elif s == RETURN:
         dist = _distance_to_target(r, odom)
         if dist < r.best_dist - 0.01:
@@ -485,6 +513,7 @@ def _transitions(i, r, cost, measured, sense, params, out):
             r.back_to = SEARCH
             _set_state(r, APPROACH)
             r.unseen = 0.0
+            r.t_seen = 0.0
         elif dist < 0.1:
             _set_state(r, SEARCH)
         elif r.since_progress >= params.unreachable_time:
@@ -594,7 +623,7 @@ def _at_nest(r, dist, u, params):
             r.new_from = r.n_L
         r.n_L = n_new
     if a == COST_BASED:
-        r.sel = min(travelled_index(dist, r.d_hat, params.delta), r.n_L - 1)
+        r.sel = min(travelled_index(dist, r.d_hat, params.delta, params.nest_index == SHORTER), r.n_L - 1)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -608,6 +637,7 @@ def _account(r, dt):
             r.theta_rw += dt
     elif s == APPROACH or s == GRIP_WAIT:
         r.theta_g += dt
+        r.t_seen += dt
     else:
         r.theta_n += dt
 

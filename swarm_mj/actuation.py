@@ -20,18 +20,31 @@ def clip_speeds(speed: np.ndarray, max_speed: float) -> np.ndarray:
     return np.minimum(np.maximum(speed, -max_speed), max_speed)
 
 
-def apply_drift(left: np.ndarray, right: np.ndarray, mu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+#: The readings of Algorithm 1's line 5 (``SwarmConfig.drift_model``): as printed (a left speed
+#: < 0 is changed) or a left speed > 0 (the drift per metre of straight motion doubles).
+DRIFT_MODELS = ("as_printed", "left_forward")
+
+
+def apply_drift(
+    left: np.ndarray, right: np.ndarray, mu: np.ndarray, model: str = "as_printed"
+) -> tuple[np.ndarray, np.ndarray]:
     """Pini 2013, Algorithm 1 (lines 2-7): the speeds the tracks actually get.
 
     A right speed > 0 becomes v (1 + mu); a left speed < 0 becomes v (1 - mu); the others are
     unchanged. The robot drifts to the left of its direction of motion and does not know it.
+    With ``model`` "left_forward" line 5 reads "a left speed > 0" instead: a left speed > 0
+    becomes v (1 - mu), the others are unchanged.
 
     Args:
         left, right: (n,) commanded track speeds, m/s.
         mu: (n,) mu_noise of each robot.
+        model: one of ``DRIFT_MODELS``.
     """
     right = np.where(right > 0, right * (1 + mu), right)
-    left = np.where(left < 0, left * (1 - mu), left)
+    if model == "left_forward":
+        left = np.where(left > 0, left * (1 - mu), left)
+    else:
+        left = np.where(left < 0, left * (1 - mu), left)
     return left, right
 
 
@@ -50,6 +63,7 @@ class Actuators:
         drive: the fidelity level's drive of the group's robots.
         n: robots in the group.
         drift_sigma: Rayleigh sigma of mu; drift_mu: a fixed mu instead (calibration), or None.
+        drift_model: which speeds the drift changes (``DRIFT_MODELS``; ``apply_drift``).
         rng: the group's drift stream.
         period: the control period, s (odometry integrates over it).
     """
@@ -63,9 +77,10 @@ class Actuators:
         drift_mu: float | None,
         rng: np.random.Generator,
         period: float,
+        drift_model: str = "as_printed",
     ):
         self.rtype, self.drive = rtype, drive
-        self.drift_sigma, self.drift_mu = drift_sigma, drift_mu
+        self.drift_sigma, self.drift_mu, self.drift_model = drift_sigma, drift_mu, drift_model
         self.rng = rng
         self.period = period
         self.mu = np.zeros(n)  # (n,) drift mu_noise
@@ -112,7 +127,7 @@ class Actuators:
         self.right = clip_speeds(np.asarray(cmd.right, float), vmax)
         b = self.rtype.wheel_separation
         self.odometry = odometry.integrate(self.odometry, self.left, self.right, b, self.period)
-        applied_l, applied_r = apply_drift(self.left, self.right, self.mu)
+        applied_l, applied_r = apply_drift(self.left, self.right, self.mu, self.drift_model)
         self.drive.apply(model, data, applied_l, applied_r)
 
     @property

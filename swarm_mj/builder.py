@@ -251,6 +251,7 @@ def _group(
             sw.drift_mu,
             seeding.stream(seed, f"drift/{gi}"),
             period,
+            sw.drift_model,
         ),
     )
 

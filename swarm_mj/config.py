@@ -18,6 +18,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationIn
 
 from swarm_mj import arena as arena_mod
 from swarm_mj import schema
+from swarm_mj.actuation import DRIFT_MODELS
 from swarm_mj.control import Controller
 from swarm_mj.fidelity import LEVELS, Level, default_physics_dt
 from swarm_mj.registry import CONTROLLERS, SCENARIOS
@@ -203,6 +204,9 @@ class SwarmConfig(_Strict):
     controller: str = "constant"
     drift_sigma: float = Field(0.0, ge=0.0, le=1.0, description="Rayleigh sigma of the drift mu")
     drift_mu: float | None = Field(None, ge=-1.0, le=1.0, description="fixed drift mu (calibration)")
+    drift_model: str = Field(
+        "as_printed", description="Alg. 1's line 5: 'as_printed' (left speed < 0) or 'left_forward' (> 0)"
+    )
     params: dict[str, Any] = {}
     sensors: SensorConfig = SensorConfig()
 
@@ -215,6 +219,13 @@ class SwarmConfig(_Strict):
     @classmethod
     def _fidelity(cls, name: str) -> str:
         return _known("fidelity", name, LEVELS, "a fidelity level")
+
+    @field_validator("drift_model")
+    @classmethod
+    def _drift_model(cls, name: str) -> str:
+        if name not in DRIFT_MODELS:
+            raise ValueError(f"drift_model = {name!r}: allowed {', '.join(DRIFT_MODELS)}")
+        return name
 
     @field_validator("controller")
     @classmethod

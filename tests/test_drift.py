@@ -18,6 +18,39 @@ def test_apply_drift_algorithm_1():
     np.testing.assert_allclose(al, [0.1, -0.08, 0.1, -0.08])  # v (1 - mu) with v < 0
 
 
+def test_apply_drift_line_5_read_as_a_left_speed_above_0():
+    left = np.array([0.1, -0.1, 0.1, -0.1])
+    right = np.array([0.1, 0.1, -0.1, -0.1])
+    mu = np.full(4, 0.2)
+    al, ar = actuation.apply_drift(left, right, mu, "left_forward")
+    np.testing.assert_allclose(ar, [0.12, 0.12, -0.1, -0.1])  # lines 2-4 as printed
+    np.testing.assert_allclose(al, [0.08, -0.1, 0.08, -0.1])  # v (1 - mu) with v > 0
+    # the default is Alg. 1 as printed, the same arrays bit for bit
+    default, printed = actuation.apply_drift(left, right, mu), actuation.apply_drift(left, right, mu, "as_printed")
+    for got, want in zip(default, printed, strict=True):
+        np.testing.assert_array_equal(got, want)
+
+
+def test_drift_model_reaches_the_actuators_and_doubles_the_curvature():
+    mu, b = 0.05, None
+    radius = {}
+    for model in ("as_printed", "left_forward"):
+        world = make_world(fidelity="fast", poses=[[2.5, 1.5, 0.0]], drift_mu=mu, drift_model=model)
+        assert world.groups[0].actuators.drift_model == model
+        b = world.groups[0].rtype.wheel_separation
+        drive(world, 0.1, 0.1, 0.5)
+        path = []
+        for _ in range(60):
+            drive(world, 0.1, 0.1, 0.1)
+            path.append(world.poses()[0, :2].copy())
+        radius[model] = _fit_circle(np.asarray(path))[1]
+    # kinematic radii: b (1 + mu / 2) / mu as printed, b / (2 mu) with both tracks changed
+    assert radius["as_printed"] == pytest.approx(b * (1 + mu / 2) / mu, rel=0.15)
+    assert radius["left_forward"] == pytest.approx(b / (2 * mu), rel=0.15)
+    with pytest.raises(Exception, match="drift_model = 'both': allowed as_printed, left_forward"):
+        make_world(fidelity="fast", drift_model="both")
+
+
 def test_mu_is_rayleigh():
     rng = np.random.default_rng(3)
     mu = actuation.sample_mu(rng, 0.0134, 200_000)

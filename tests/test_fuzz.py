@@ -35,7 +35,7 @@ KEYS = {
     "run": ["duration", "seed", "physics_dt", "control_period", "sample_period", "durashun"],
     "arena": ["preset", "size", "zones", "lights", "sources", "walls", "floor_grey", "source_distance", "swarm"],
     "swarm": ["robot", "count", "fidelity", "start_zone", "start_poses", "controller", "drift_sigma", "drift_mu",
-              "params", "sensors", "run"],
+              "drift_model", "params", "sensors", "run"],
     "scenario": ["kind", "r_opt", "objects", "transfer_time", "interface_move_time", "os"],
 }  # fmt: skip
 GOOD = {

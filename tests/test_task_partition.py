@@ -77,6 +77,13 @@ def test_index_from_the_distance_travelled():
     assert travelled_index(3.4, 4.0, 0.5) == 7
     assert travelled_index(4.2, 4.2, 0.5) == 0  # the whole D^ (L_8 = 4.0 m is shorter)
     assert travelled_index(0.1, 4.0, 0.5) == 1  # at least L_1
+    # reading B (nest_index = "shorter"): the next shorter L_i, the longest not beyond the distance
+    assert travelled_index(2.3, 4.0, 0.5, True) == 4  # 2.0 m, not the nearest 2.5 m
+    assert travelled_index(2.4, 4.0, 0.5, True) == 4
+    assert travelled_index(2.5, 4.0, 0.5, True) == 5  # exactly L_5
+    assert travelled_index(3.4, 4.0, 0.5, True) == 6  # 3.0 m (the nearest: 3.5 m)
+    assert travelled_index(3.9, 4.0, 0.5, True) == 0  # beyond every L_i: L_np either way
+    assert travelled_index(0.1, 4.0, 0.5, True) == 1  # at least L_1
 
 
 # --- the controller on synthetic readings ---------------------------------------------------------
@@ -188,6 +195,61 @@ def test_a_returning_robot_takes_objects_near_its_target_unless_told_to_ignore_t
     assert m["state"][0] == APPROACH
     with pytest.raises(ValueError, match="ignore_objects_on_return"):
         TaskPartition.check_params({"ignore_objects_on_return": 1}, 4)
+
+
+def test_the_index_recomputed_at_the_nest_is_the_nearest_or_the_next_shorter_length():
+    # L_3 = 1.5 m selected, the nest reached after 1.4 m (D^ = 4 m): the nearest L_i is L_3 itself,
+    # the next shorter one L_2 = 1.0 m (reading B)
+    for mode, expected in [("nearest", 3), ("shorter", 2)]:
+        c = _controller(nest_index=mode)
+        m = c.memory
+        m["state"][0], m["has_subtask"][0], m["d_hat"][0], m["n_L"][0], m["sel"][0] = TO_NEST, True, 4.0, 8, 3
+        m["target"][0] = [0.0, 1.4]
+        obs = _observation(1, holding=True)
+        obs.ground[:] = 0.0  # the black nest
+        c.step(obs)
+        assert m["state"][0] == RETURN and m["d_hat"][0] == 4.0
+        assert m["sel"][0] == expected, mode  # the cost the next grip updates
+    with pytest.raises(ValueError, match="nest_index = 'floor': allowed nearest, shorter"):
+        TaskPartition.check_params({"nest_index": "floor"}, 4)
+
+
+def _approach_and_wait(mode: str, approach_steps: int, **params) -> tuple[float, float]:
+    """One robot perceives an object 0.4 m ahead, approaches it for ``approach_steps`` cycles and
+    reaches it; returns the grip wait it then draws and what today's draw would be (same stream)."""
+    c = _controller(grip_time_from=mode, **params)
+    m = c.memory
+    obs = _observation(1)
+    obs.blobs.distance[0, 0], obs.blobs.colour[0, 0], obs.blobs.valid[0, 0] = 0.4, [0.5, 0.5, 0.5], True
+    for _ in range(approach_steps):
+        c.step(obs)
+        assert m["state"][0] == APPROACH
+    obs.blobs.distance[0, 0] = 0.1  # within reach, straight ahead
+    state = c.rng.bit_generator.state
+    c.step(obs)
+    assert m["state"][0] == GRIP_WAIT
+    rng = np.random.default_rng()
+    rng.bit_generator.state = state
+    rng.random((1, 4))  # the cycle's draws for the kernel, then the grip time's
+    med, sd, lo, hi = c.params["grip_time"]
+    drawn = float(np.clip(med * np.exp(sd * rng.standard_normal(1)), lo, hi)[0])
+    return float(m["grip_wait"][0]), drawn
+
+
+def test_the_grip_wait_follows_the_approach_or_includes_it():
+    # today ("arrival"): the whole draw is waited after reaching the object
+    wait, drawn = _approach_and_wait("arrival", 30)
+    assert wait == drawn and wait >= 3.0
+    # reading B ("perception"): the draw spans from perceiving it (3.1 s of approach here) to the grip
+    wait, drawn = _approach_and_wait("perception", 30)
+    assert wait == pytest.approx(drawn - 3.1)
+    # an approach longer than the draw (8 s exactly here): no wait at all
+    wait, drawn = _approach_and_wait("perception", 100, grip_time=[8.0, 0.0, 3.0, 30.0])
+    assert drawn == 8.0 and wait == 0.0
+    wait, drawn = _approach_and_wait("perception", 50, grip_time=[8.0, 0.0, 3.0, 30.0])
+    assert wait == pytest.approx(8.0 - 5.1)
+    with pytest.raises(ValueError, match="grip_time_from = 'seen': allowed arrival, perception"):
+        TaskPartition.check_params({"grip_time_from": "seen"}, 4)
 
 
 @pytest.mark.parametrize("algorithm,L,expected", [("fixed", 1.5, 1.5), ("never_partition", 0.0, np.inf)])

@@ -65,7 +65,9 @@ PAPER = {
 }
 
 
-#: the readings tested against today's (sweep name: the reading, its sweep file, its param, what it is)
+#: the readings tested against today's (sweep name: the reading, its sweep file, its setting, what it is);
+#: a reading's sweep may run fixed L robots with it too (a reading that changes every robot), whose best
+#: is then the reference of its cost-based robots
 READINGS = {
     "pini2013_reading_initial_cost": (
         "initial costs on the measured scale",
@@ -82,6 +84,51 @@ READINGS = {
         "a returning robot ignores every object until its neighbourhood search at the target starts (within "
         "0.1 m of it), instead of taking one again once within 0.5 m of the target",
     ),
+    "pini2013_reading_nest_index": (
+        "the next shorter L_i at the nest",
+        "reading_nest_index.toml",
+        'nest_index = "shorter"',
+        "the index recomputed at the nest (Sect. 3.2.2: 'the cost to be updated is that associated with a shorter "
+        "sub-task (i.e. a smaller L_i)') is the longest L_i not beyond the distance travelled (at least L_1), "
+        "instead of the nearest, which is the selected L_i itself when the nest came less than Delta / 2 before "
+        "it; L_np either way when the distance exceeds every L_i; only cost-based robots recompute it",
+    ),
+    "pini2013_reading_grip_time": (
+        "grip time from perception",
+        "reading_grip_time.toml",
+        'grip_time_from = "perception"',
+        "the drawn grip time spans from the moment the object was perceived to the grip (Sect. 4.3: the samples "
+        "record the time 'from the moment the object was perceived to the moment it was gripped'): the wait after "
+        "reaching it is the draw less the approach since then, at least 0, instead of the whole draw after the "
+        "approach; every robot grips, so fixed 1.5 and 2.0 ran with it too",
+    ),
+    "pini2013_reading_drift": (
+        "Alg. 1 line 5 as a left speed > 0",
+        "reading_drift.toml",
+        'swarm drift_model = "left_forward"',
+        "the drift also slows a left speed > 0 to v (1 - mu) (line 5 read as 'left speed > 0'), instead of "
+        "changing a left speed < 0: driving straight, the drift per metre doubles; the world's physics, so a swarm "
+        "setting beside drift_sigma (not a controller param), the same for every algorithm: fixed 1.0, 1.5 and 2.0 "
+        "ran with it too (not fixed 0.5: with today's drift it delivers at most 0.4 of fixed 1.0)",
+    ),
+    "pini2013_reading_combined": (
+        "three controller readings together",
+        "reading_combined.toml",
+        'initial_cost_mode = "known_mean", ignore_objects_on_return = true, nest_index = "shorter"',
+        "the three controller readings that raised the share of the best fixed L beyond the seeds' range in "
+        "some condition, one at a time (initial costs on the measured scale, objects ignored on the way back, the "
+        "next shorter L_i at the nest), switched together; the readings of the world (grip time, Alg. 1), which "
+        "lowered it in most conditions, are left out",
+    ),
+}
+#: the readings of 'Where we differ' a sweep tests (sweep name: the bullet while it has no runs in the tables)
+UNTESTED = {
+    "pini2013_reading_nest_index": "The index recomputed at the nest is the nearest L_i; the paper's 'a smaller L_i' "
+    "may mean the next shorter one.",
+    "pini2013_reading_grip_time": "The grip wait (median 8 s) is added after the physical approach; the paper's "
+    "samples span 'from the moment the object was perceived to the moment it was gripped'.",
+    "pini2013_reading_drift": "Alg. 1 as printed changes only a right speed > 0 and a left speed < 0; if line 5 meant "
+    "a left speed > 0, the drift per metre doubles (sigma_bar was calibrated on the authors' code).",
 }
 
 
@@ -642,6 +689,7 @@ def _section_long(t: pd.DataFrame) -> tuple[list[str], dict[str, str]]:
 def _section_differences(t: pd.DataFrame, s: pd.DataFrame, tested: list[str]) -> list[str]:
     """Where the cost-based robots fall behind, what the tables say about why, and what is untested."""
     lines = ["## Where we differ, and the likely reasons", ""]
+    ran = set(t.sweep)
     t = t[~t.sweep.isin(list(READINGS))]  # today's reading only (the others: 'Readings tested')
     s = s[~s.sweep.isin(list(READINGS))] if "sweep" in s else s
     cost = t[t.algorithm == "cost_based"]
@@ -679,32 +727,42 @@ def _section_differences(t: pd.DataFrame, s: pd.DataFrame, tested: list[str]) ->
         "",
         *(tested or ["- (none in the tables)"]),
         "",
-        "Untested readings that may matter (none was switched: each needs the runs again, which this machine's "
-        "time did not allow):",
-        "",
-        "- The index recomputed at the nest is the nearest L_i; the paper's 'a smaller L_i' may mean the next shorter "
-        "one.",
-        "- The grip wait (median 8 s) is added after the physical approach; the paper's samples span 'from the "
-        "moment the object was perceived to the moment it was gripped'.",
-        "- Alg. 1 as printed changes only a right speed > 0 and a left speed < 0; if line 5 meant a left speed > 0, "
-        "the drift per metre doubles (sigma_bar was calibrated on the authors' code).",
-        "",
     ]
+    untested = [f"- {text}" for key, text in UNTESTED.items() if key not in ran]
+    if untested:
+        lines += ["Untested readings that may matter (each needs its sweep run: section 'Readings tested'):", ""]
+        lines += untested + [""]
     return lines
 
 
+def _conds(conds: list[tuple]) -> str:
+    """' (N = 4, 0.2 sigma_bar; ...)' for conditions (N, sigma); '' for none."""
+    return f" ({'; '.join(f'N = {n}, {_sigma_label(sg)}' for n, sg in conds)})" if conds else ""
+
+
+def _best_fixed(fixed: pd.DataFrame) -> tuple[str | None, pd.DataFrame]:
+    """The fixed case of the highest median delivered, and its rows (None, empty: no fixed runs)."""
+    if fixed.empty:
+        return None, fixed
+    case = fixed.groupby("case").objects_delivered.median().idxmax()
+    return case, fixed[fixed.case == case]
+
+
 def _section_readings(t: pd.DataFrame) -> tuple[list[str], list[str]]:
-    """Each reading tested against today's cost-based robots and the best fixed L of Fig. 7's runs, per
-    condition; and a line per reading for 'Where we differ'."""
+    """Each reading tested against today's cost-based robots and the best fixed L, per condition (the best
+    fixed L of Fig. 7's runs, or of the reading's own fixed runs where its sweep has them); and a line per
+    reading for 'Where we differ'."""
     lines = ["## Readings tested", ""]
     basic = t[t.sweep == "pini2013_basic"]
     present = [k for k in READINGS if (t.sweep == k).any()]
     if not present:
         return lines + [_not_run(f) for _, f, _, _ in READINGS.values()] + [""], []
+    own_fixed = [k for k in present if (t[t.sweep == k].algorithm == "fixed").any()]
     lines += [
-        "Two readings of 'Where we differ' switched by a controller param, one at a time, each run in the "
-        "conditions and seeds of `fig7.toml`'s reduced runs (whose cost-based rows are today's reading and whose "
-        "fixed rows give the best fixed L); the default stays today's:",
+        "Readings of 'Where we differ' (and of 'Readings where the paper is silent'), each switched by a setting "
+        "whose default is today's, one at a time (the last: several together), each run in the conditions and "
+        "seeds of `fig7.toml`'s reduced runs (whose cost-based rows are today's reading and whose fixed rows give "
+        "today's best fixed L):",
         "",
     ]
     for key in READINGS:
@@ -714,57 +772,92 @@ def _section_readings(t: pd.DataFrame) -> tuple[list[str], list[str]]:
     lines += [
         "",
         "Median per condition; 'of best fixed': the median over the best fixed L's median (criterion for 'near': "
-        ">= 0.90). The fixed L robots ran with today's readings (a reading B might move them too); with 2 seeds "
-        "a condition's difference smaller than its seeds' range is not a finding.",
+        ">= 0.90). A reading whose sweep runs fixed L robots too (it changes every robot: "
+        + (", ".join(READINGS[k][0] for k in own_fixed) or "none in the tables")
+        + ") is measured against the best of those ('best fixed, <reading>' rows), the others against today's "
+        "(their fixed L robots ran with today's readings; objects ignored on the way back might move them too). "
+        "With 2 seeds a condition's difference smaller than its seeds' range is not a finding.",
         "",
         "| N | sigma | case | delivered | seeds' range | of best fixed | times lost | transfers per object | runs |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     conds = sorted({(n, sg) for k in present for n, sg in zip(t[t.sweep == k].N, t[t.sweep == k].sigma, strict=True)})
     ratios: dict[str, list[tuple]] = {"cost-based": []}
+    refs: dict[str, list[tuple]] = {}  # a reading's own best fixed per condition: (n, sigma, case, median)
+    today_best: dict[tuple, tuple] = {}
+    spans: dict[tuple, tuple] = {}  # (reading, n, sigma): the seeds' lowest and highest share of the best fixed
     for n, sg in conds:
         here = basic[(basic.N == n) & (basic.sigma == sg)]
-        fixed = here[here.algorithm == "fixed"]
-        best_case = fixed.groupby("case").objects_delivered.median().idxmax() if len(fixed) else None
-        best = here[here.case == best_case].objects_delivered.median() if best_case else float("nan")
+        best_case, best_rows = _best_fixed(here[here.algorithm == "fixed"])
+        best = best_rows.objects_delivered.median() if best_case else float("nan")
+        today_best[(n, sg)] = (best_case, best)
         rows = [
-            (f"best fixed ({best_case})", None, here[here.case == best_case]),
-            ("cost-based (today)", "cost-based", here[here.case == "cost-based"]),
+            (f"best fixed ({best_case})", None, best_rows, best),
+            ("cost-based (today)", "cost-based", here[here.case == "cost-based"], best),
         ]
         for key in present:
             sub = t[(t.sweep == key) & (t.N == n) & (t.sigma == sg)]
-            rows.append((f"cost-based, {READINGS[key][0]}", key, sub))
-        for label, key, g in rows:
+            ref = best
+            case, own = _best_fixed(sub[sub.algorithm == "fixed"])
+            if case:
+                ref = own.objects_delivered.median()
+                refs.setdefault(key, []).append((n, sg, case.split(",")[0], ref))
+                rows.append((f"best fixed, {READINGS[key][0]} ({case.split(',')[0]})", None, own, ref))
+            rows.append((f"cost-based, {READINGS[key][0]}", key, sub[sub.algorithm == "cost_based"], ref))
+        for label, key, g, ref in rows:
             if g.empty:
                 continue
             med = g.objects_delivered.median()
-            ratio = med / best
+            ratio = med / ref
             if key:
                 ratios.setdefault(key, []).append((n, sg, ratio))
+                spans[(key, n, sg)] = (g.objects_delivered.min() / ref, g.objects_delivered.max() / ref)
             lines.append(
                 f"| {n} | {_sigma_label(sg)} | {label} | {med:.0f} | {g.objects_delivered.min():.0f}-"
                 f"{g.objects_delivered.max():.0f} | {ratio:.2f} | {g.times_lost.median():.0f} | "
                 f"{g.transfers_per_object.median():.2f} | {len(g)} |"
             )
     today = {(n, sg): r for n, sg, r in ratios["cost-based"]}
-    summary, tested = [], []
+    summary, tested, most = [], [], 0
     for key in present:
         rs = ratios.get(key, [])
         within = sum(r >= 0.9 for *_, r in rs)
         better = sum(r > today.get((n, sg), np.inf) for n, sg, r in rs)
+        here = [(n, sg) for n, sg, _ in rs if ("cost-based", n, sg) in spans]
+        above = [c for c in here if spans[(key, *c)][0] > spans[("cost-based", *c)][1]]
+        below = [c for c in here if spans[(key, *c)][1] < spans[("cost-based", *c)][0]]
         paired = [(today[(n, sg)], r) for n, sg, r in rs if (n, sg) in today]
         change = "; ".join(
             f"N = {n}, {_sigma_label(sg)} {today.get((n, sg), np.nan):.2f} -> {r:.2f}" for n, sg, r in rs
         )
+        own = ""
+        if key in refs:
+            own = (
+                " (the reading's own best fixed L: "
+                + "; ".join(
+                    f"N = {n}, {_sigma_label(sg)} {case} {med:.0f}, today {today_best[(n, sg)][0]} "
+                    f"{today_best[(n, sg)][1]:.0f}"
+                    for n, sg, case, med in refs[key]
+                )
+                + ")"
+            )
         text = (
-            f"{READINGS[key][0]}: of the best fixed L, {change}; more than today in {better} of {len(paired)} "
-            f"conditions; within 10 % of the best fixed L in {within} of {len(rs)} (today: "
+            f"{READINGS[key][0]}: of the best fixed L{own}, {change}; a higher share than today in {better} of "
+            f"{len(paired)} conditions (every seed above every seed of today's in {len(above)}{_conds(above)}, below "
+            f"in {len(below)}{_conds(below)}); within 10 % of the best fixed L in {within} of {len(rs)} (today: "
             f"{sum(r >= 0.9 for r, _ in paired)})"
         )
         summary.append(f"- {text}.")
         tested.append(f"- {READINGS[key][2]} ({text}).")
+        most = max(most, within)
     lines += ["", "What each reading changed (today -> reading B, delivered over the best fixed L's, medians):", ""]
     lines += summary + [""]
+    if tested:
+        reach = "none" if most == 0 else f"at most {most}"
+        tested.append(
+            f"- In all: the readings tested bring the cost-based robots within 10 % of the best fixed L in {reach} "
+            f"of the {len(conds)} conditions, one reading (or combination) at a time."
+        )
     return lines, tested
 
 
@@ -850,7 +943,8 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
         "- **Grip time** (the paper draws it from 80 samples of real foot-bots it does not list): after the "
         "robot reaches the object it waits a time drawn per grip from a lognormal distribution with median 8 s "
         "and log-sd 0.5, clipped to [3, 30] s (mean about 9 s). Our choice: a few seconds to align the turret "
-        "and close the gripper, with a long tail for fumbled grips.",
+        "and close the gripper, with a long tail for fumbled grips; the draw spanning from the moment the object "
+        "was perceived (`grip_time_from = \"perception\"`) is tested in 'Readings tested'.",
         "- **Start**: the paper starts the robots inside the nest; its 1.4 x 0.45 m patch holds at most 13 "
         "foot-bots placed at random, so every N starts in the 2.0 x 0.8 m area in front of it.",
         "- **Theta_n, Theta_g, Theta_rw** (Eq. 4): per subtask (grip to grip), Theta_rw is the time spent in "
@@ -858,7 +952,8 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
         "grip time), Theta_n the rest (carrying, dropping, returning, neighbourhood search).",
         "- **L_np in Eq. 4**: its length is D^ (one subtask covers the task: the ratio is 1).",
         "- **The index recomputed at the nest**: L_np when the distance travelled exceeds every L_i "
-        "(Delta (N - 1)), else the nearest L_i.",
+        '(Delta (N - 1)), else the nearest L_i; the next shorter one (`nest_index = "shorter"`) is tested in '
+        "'Readings tested'.",
         "- **Random initial costs**: uniform in [0, 1) s, far below any measured cost, so that a robot tries "
         "every new length before it relies on its estimates (the paper does not give the range); costs on the "
         "measured scale (`initial_cost_mode = \"known_mean\"`) are tested in 'Readings tested'.",
@@ -866,7 +961,8 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
         "carrying) is ignored; an approach that does not end in a grip within 30 s is given up and objects are "
         "ignored for 10 s.",
         "- **Odometry drift** as Alg. 1 is printed: only a right speed > 0 and a left speed < 0 are changed; mu "
-        "is redrawn at every grip.",
+        'is redrawn at every grip; line 5 as a left speed > 0 (the swarm\'s `drift_model = "left_forward"`) is '
+        "tested in 'Readings tested'.",
         "- **Spare objects**: the source refills from a stock of 40 objects kept off the arena; delivered objects "
         "return to it.",
         "",
