@@ -43,8 +43,8 @@ STATES = ("explore", "approach", "grip_wait", "to_nest", "return", "search")
 ALGORITHMS = ("cost_based", "fixed", "never_partition", "random_init")
 COST_BASED, FIXED, NEVER, RANDOM_INIT = range(4)
 #: How a new L_i's cost is initialised (``initial_cost_mode``).
-INITIAL_COST_MODES = ("uniform", "known_mean")
-UNIFORM, KNOWN_MEAN = range(2)
+INITIAL_COST_MODES = ("uniform", "known_mean", "first_measured")
+UNIFORM, KNOWN_MEAN, FIRST_MEASURED = range(3)
 #: Which L_i the index recomputed at the nest is (``nest_index``): the nearest to the distance
 #: travelled, or the next shorter one (the longest L_i not beyond it).
 NEST_INDEX_MODES = ("nearest", "shorter")
@@ -205,7 +205,7 @@ class Params(NamedTuple):
     epsilon: float
     fixed_L: float  # m; 0: L_np
     d_hat_margin: float  # random_init: D̂ = (1 + margin) d after the first trip
-    initial_cost_mode: int  # UNIFORM or KNOWN_MEAN
+    initial_cost_mode: int  # UNIFORM, KNOWN_MEAN or FIRST_MEASURED
     ignore_objects_on_return: bool  # objects count only from the neighbourhood search on
     nest_index: int  # NEAREST or SHORTER
 
@@ -233,7 +233,9 @@ class TaskPartition(Controller):
         initial_cost_mode: "uniform" (a new L_i joins with its random draw from initial_cost alone)
             or "known_mean" (with the mean of the robot's measured costs Ĉ, those updated at least
             once, plus its draw; the entries that joined before any cost was measured are lifted
-            by the first measured C̄ of Eq. 4 when it comes): costs on the scale of measured ones.
+            by the first measured C̄ of Eq. 4 when it comes): costs on the scale of measured ones;
+            or "first_measured" (an entry's first measured C̄ replaces its random draw instead of
+            being averaged into it by Eq. 3: the draws only order the untried entries).
         ignore_objects_on_return: false: a returning robot takes objects again once within
             search_radius of its target; true: it ignores every object until the neighbourhood
             search at the target starts (within 0.1 m of it).
@@ -585,7 +587,10 @@ def _gripped(r, cost, measured, odom, u, params):
             # the first measured cost: the entries that joined with their draw alone move to its scale
             for j in range(len(cost)):
                 cost[j] += c_bar
-        cost[r.sel] = update_cost(cost[r.sel], c_bar, params.alpha)
+        if params.initial_cost_mode == FIRST_MEASURED and not measured[r.sel]:
+            cost[r.sel] = c_bar  # the first measurement replaces the random draw
+        else:
+            cost[r.sel] = update_cost(cost[r.sel], c_bar, params.alpha)
         measured[r.sel] = True
     if a == COST_BASED:
         r.sel = epsilon_greedy(cost, r.n_L, params.epsilon, u[2], u[3])

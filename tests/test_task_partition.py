@@ -177,6 +177,23 @@ def test_initial_costs_uniform_or_on_the_measured_scale():
         TaskPartition.check_params({"initial_cost_mode": "zero"}, 4)
 
 
+def test_first_measured_replaces_the_draw_then_eq3_averages():
+    """initial_cost_mode = "first_measured": an entry's first C_bar replaces its random draw
+    (the others keep theirs); its second measurement is averaged in by Eq. 3."""
+    c = _controller(initial_cost_mode="first_measured")
+    draws = c.cost[0, :8].copy()
+    _first_measurement(c)
+    assert c.cost[0, 0] == 90.0
+    np.testing.assert_array_equal(c.cost[0, 1:8], draws[1:])
+    _first_measurement(c)  # the same trip again: Eq. 3 from 90 towards 90
+    assert c.cost[0, 0] == pytest.approx(90.0)
+    m = c.memory
+    m["theta_n"][0], m["theta_g"][0], m["theta_rw"][0] = 30.0, 10.0, 10.0  # C_bar = 50 s
+    m["state"][0], m["has_subtask"][0], m["sel"][0] = GRIP_WAIT, True, 0
+    c.step(_observation(1, holding=True))
+    assert c.cost[0, 0] == pytest.approx(0.75 * 90.0 + 0.25 * 50.0)
+
+
 def test_a_returning_robot_takes_objects_near_its_target_unless_told_to_ignore_them():
     for ignore, expected in [(False, APPROACH), (True, RETURN)]:
         c = _controller(ignore_objects_on_return=ignore)

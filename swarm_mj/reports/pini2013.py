@@ -111,6 +111,15 @@ READINGS = {
         "setting beside drift_sigma (not a controller param), the same for every algorithm: fixed 1.0, 1.5 and 2.0 "
         "ran with it too (not fixed 0.5: with today's drift it delivers at most 0.4 of fixed 1.0)",
     ),
+    "pini2013_reading_first_measured": (
+        "the first measured cost replaces the draw",
+        "reading_first_measured.toml",
+        'initial_cost_mode = "first_measured"',
+        "an entry's first measured C_bar replaces its random initial cost instead of being averaged into it by "
+        "Eq. 3 (alpha = 0.25: one update leaves a quarter of the cost, three 58 %, eight 90 %, so a greedy robot "
+        "keeps trying the least-updated lengths); the random draws only order the untried entries (Sect. 3.2.2 "
+        "gives neither the range of the random value nor what its first update does)",
+    ),
     "pini2013_reading_combined": (
         "three controller readings together",
         "reading_combined.toml",
