@@ -731,6 +731,13 @@ def _section_differences(t: pd.DataFrame, s: pd.DataFrame, tested: list[str]) ->
         "1-2 with the index recomputed at the nest; rare here).",
         "- Time to learn explains part of it at most: in 8-hour runs the second half still reaches only the ratio "
         "in 'Longer runs' of the best fixed L's.",
+        "- A review of the controller against Sect. 3-4 found no transition or equation that departs from the "
+        "paper; the mechanism it points to (read from the code and one 27-min probe run, not measured in these "
+        "tables): Eq. 3 from near-zero random costs leaves an entry a quarter of its cost after one update, and a "
+        "trip that reaches the nest updates the entry of the distance it travelled, so the entry of a long L is "
+        "updated only by trips that start at least L from the nest and can stay the cheapest, never measured; "
+        "robots whose first trip started at a dropped object keep a D^ far below D (5 of 20 under 2 m in the "
+        "probe). A robot with one fixed L keeps no table and is immune to all of it.",
         "",
         "Readings tested (section 'Readings tested'), each against today's in the conditions of Fig. 7's runs:",
         "",
