@@ -1,5 +1,5 @@
 """The Brutschy 2012 report's result tables: regeneration from the committed tables, byte for
-byte; extraction of sweep outputs (an output given again replaces its sweep's rows); S_2min and
+byte; extraction of sweep outputs (an output replaces the rows it ran again, keeps the others); S_2min and
 the Fig. 9 crossover by hand."""
 
 from __future__ import annotations
@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pytest
 from conftest import cli
 
 b12 = importlib.import_module("swarm_mj.reports.brutschy2012")  # the package's name is the report function
@@ -70,7 +71,7 @@ def _fake_output(out: Path, seeds: list[int], ms: list[float], p: float) -> Path
     return out
 
 
-def test_extract_replaces_a_sweeps_rows_and_keeps_the_others(tmp_path):
+def test_extract_replaces_the_runs_it_ran_again_and_keeps_the_others(tmp_path):
     study = tmp_path / "brutschy2012"
     shutil.copytree(STUDY, study)
     shutil.rmtree(study / "results", ignore_errors=True)
@@ -81,14 +82,21 @@ def test_extract_replaces_a_sweeps_rows_and_keeps_the_others(tmp_path):
     assert len(series) == 6 * 721
     # the conditions come from the base file: the asymmetric arena, 18 s-bots, k = 1
     assert set(runs.arena) == {"asymmetric"} and set(runs.N) == {18} and set(runs.k) == {1.0}
-    second = _fake_output(tmp_path / "b", [1, 2], [8.0], 200.0)
+    # the same grid again at seeds 1, 2 and 4: those rows replaced or added, seed 3's kept
+    second = _fake_output(tmp_path / "b", [1, 2, 4], [0.0, 8.0], 200.0)
     assert cli("report", study, "--from", second, "--figures", tmp_path / "f") == 0
     runs, series = b12.load_tables(study / "results")
-    assert len(runs) == 2 and list(runs.objects_collected) == [201.0, 202.0]
-    assert len(series) == 2 * 721
+    assert len(runs) == 8 and len(series) == 8 * 721
+    by_seed = runs[runs.m == 8.0].set_index("seed").objects_collected
+    assert by_seed.to_dict() == {1: 201.0, 2: 202.0, 3: 103.0, 4: 204.0}
+    assert set(series.run_id) == set(runs.run_id)
     text = (study / "REPORT.md").read_text()
     assert "| Fig. 11, m = 8 |" in text and "| Table 1, asymmetric: R_opt | – | – | – | not run | – |" in text
-    assert "swarm-mj sweep runs/brutschy2012/fig11.toml --out OUT/fig11 --repetitions 2 --grid " in text
+    assert "swarm-mj sweep runs/brutschy2012/fig11.toml --out OUT/fig11 --repetitions 4 --grid " in text
+    # another grid of a sweep with series: its run ids would name other conditions, refused
+    third = _fake_output(tmp_path / "c", [1], [50.0], 300.0)
+    with pytest.raises(ValueError, match="run ids"):
+        b12.extract(study, [third], study / "results")
     # a regeneration from the tables alone writes the same report
     before = (study / "REPORT.md").read_bytes()
     assert cli("report", study, "--figures", tmp_path / "f") == 0
@@ -174,3 +182,35 @@ def test_first_role_section_names_the_closest_reading_and_keeps_the_default():
     t, series = _first_role_tables(f11, f13)
     _, status = b12._section_first_role(t, series, 0.6, 400.0)
     assert status["first_role"][6].startswith("`harvest` (all harvesters) is clearly closer to the paper on both")
+
+
+def _fig10_cells(mae_best_m: float = 10.0, k_effect: float = 0.0) -> pd.DataFrame:
+    """Fig. 10 cell medians by hand: the MAE and P best at ``mae_best_m``, S_tot 400 at m = 0 and
+    10 elsewhere, ``k_effect`` added per unit of k to the MAE."""
+    cells = []
+    for m in (0.0, 5.0, 10.0, 15.0, 25.0, 50.0):
+        for k in (0.01, 1.0, 2.0, 3.0, 4.0, 5.0):
+            dist = abs(m - mae_best_m) / 50.0
+            cells.append(
+                {
+                    "m": m,
+                    "k": k,
+                    "mae": 0.05 + 0.1 * dist + k_effect * k,
+                    "switches_total": 400.0 if m == 0 else 10.0,
+                    "p": 0.95 - 0.3 * dist,
+                }
+            )
+    return pd.DataFrame(cells)
+
+
+def test_fig10_checks_by_hand():
+    checks, profiles = b12._fig10_checks(_fig10_cells())
+    assert [ok for *_, ok in checks] == [True, True, True, True]
+    assert profiles["by_m"].mae.idxmin() == 10.0
+    # the optimum at m = 25: (a) and (c) fail; k moving the MAE more than m: (d) fails
+    assert [ok for *_, ok in b12._fig10_checks(_fig10_cells(25.0))[0]] == [False, True, False, True]
+    assert [ok for *_, ok in b12._fig10_checks(_fig10_cells(k_effect=0.1))[0]][3] is False
+    # one cell with m >= 5 switching as often as m = 0: (b) fails
+    cells = _fig10_cells()
+    cells.loc[(cells.m == 5.0) & (cells.k == 5.0), "switches_total"] = 300.0
+    assert [ok for *_, ok in b12._fig10_checks(cells)[0]][1] is False

@@ -9,7 +9,10 @@ and ``results/series.csv.gz`` (P, R and the cumulative switches at every sample 
 the fig11, fig11_first, fig13, fig13_fold, fig13_first and real_robots
 sweeps); it then writes REPORT.md from those tables alone, so
 the committed tables regenerate it (``swarm-mj report runs/brutschy2012``, no ``--from``).
-Outputs given again replace their sweep's rows.
+An output replaces the committed rows of its sweep that it ran again (the same condition and
+seed) and keeps the sweep's other rows, so a sweep can be extended by conditions or seeds (a
+reduced grid or more repetitions) without running the committed runs again; in a sweep whose
+series are kept, the output's run ids must name the same conditions as the committed ones.
 """
 
 from __future__ import annotations
@@ -39,7 +42,6 @@ PAPER = {
     "p_max_median": {"symmetric": 397.0, "asymmetric": 386.0},
     "fig8": "the best fixed allocation ratio lies at the arena ratio (0.5 symmetric, 0.67 asymmetric)",
     "fig9_crossover": 22.0,
-    "fig10": "low MAE for m in [5, 15] and small k; few switches for m >= 5",
     "fig11": {
         0: {"p_rel": (0.79, 0.81, 0.82), "mae": (0.103, 0.109, 0.118)},
         8: {"p_rel": (0.91, 0.95, 0.97), "mae": (0.053, 0.067, 0.078)},
@@ -144,8 +146,8 @@ def _condition(study: Path, sweep: dict, row: pd.Series) -> dict:
 
 
 def extract(study: Path, outputs: list[Path], results: Path) -> None:
-    """Add the runs of ``outputs`` to ``results``/runs.csv.gz and series.csv.gz (replacing
-    earlier rows of the same sweeps)."""
+    """Add the runs of ``outputs`` to ``results``/runs.csv.gz and series.csv.gz (replacing the
+    earlier rows of the same sweep, condition and seed; keeping the others)."""
     if not outputs:
         return
     results.mkdir(parents=True, exist_ok=True)
@@ -167,16 +169,31 @@ def extract(study: Path, outputs: list[Path], results: Path) -> None:
                 f.insert(0, "run_id", row["run_id"])
                 f.insert(0, "sweep", sweep["name"])
                 frames.append(f)
-        runs = pd.concat([runs[runs.sweep != sweep["name"]], pd.DataFrame(rows, columns=RUN_COLUMNS)])
+        new = pd.DataFrame(rows, columns=RUN_COLUMNS)
+        # the sweep's committed rows of other conditions or seeds stay; those the output ran again go
+        key = set(zip(new.overrides, new.seed, strict=True))
+        same = runs.sweep == sweep["name"]
+        again = np.array([(o, s) in key for o, s in zip(runs.overrides, runs.seed, strict=True)], bool)
+        kept = runs[same & ~again]
+        if sweep["name"] in SERIES_SWEEPS and set(kept.run_id) & set(new.run_id):
+            raise ValueError(
+                f"{out}: its run ids name other conditions than the committed {sweep['name']} rows of the same ids "
+                "(a different grid); give an output of the committed grid"
+            )
+        dropped = set(runs[same & again].run_id) - set(kept.run_id)
+        runs = pd.concat([runs[~same], kept, new])
         series = pd.concat(
-            [series[series.sweep != sweep["name"]]] + ([pd.concat(frames)[SERIES_COLUMNS]] if frames else [])
+            [series[(series.sweep != sweep["name"]) | ~series.run_id.isin(dropped | set(new.run_id))]]
+            + ([pd.concat(frames)[SERIES_COLUMNS]] if frames else [])
         )
     # numeric columns as numbers (an empty start frame would make them objects, written unrounded)
     runs = runs.astype({c: float for c in FLOAT_COLUMNS}).astype({"N": int, "seed": int})
     series = series.astype({c: float for c in SERIES_COLUMNS[2:]})
     gz = {"method": "gzip", "mtime": 0}  # the same tables give the same bytes
-    runs.sort_values(["sweep", "run_id"]).to_csv(runs_path, index=False, float_format="%.6g", compression=gz)
-    series.sort_values(["sweep", "run_id", "t"]).to_csv(series_path, index=False, float_format="%.6g", compression=gz)
+    runs = runs.sort_values(["sweep", "run_id", "overrides"], kind="stable")
+    runs.to_csv(runs_path, index=False, float_format="%.6g", compression=gz)
+    series = series.sort_values(["sweep", "run_id", "t"], kind="stable")
+    series.to_csv(series_path, index=False, float_format="%.6g", compression=gz)
 
 
 def load_tables(results: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -352,10 +369,13 @@ def _section_table1(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict, di
         ok_p = abs(p / paper_p - 1) <= 0.05
         curve = res["curve"].sort_values(ascending=False)
         per_seed = pd.Series(np.rint(res["r_opt_per_seed"] * N)).value_counts().sort_index()
+        top = [res["runs"][res["runs"].n_store == n].objects_collected for n in curve.index[:2]]
+        p_top = mannwhitneyu(*top, alternative="two-sided").pvalue if min(map(len, top)) > 1 else np.nan
         reason_r = (
             f"the two best allocations of the median curve, N_s = {curve.index[0]:g} and {curve.index[1]:g}, "
-            f"collect {curve.iloc[0]:.0f} and {curve.iloc[1]:.0f}: the optimum is flat across one robot "
-            f"(0.056 of R), and the per-seed optimum falls on "
+            f"collect {curve.iloc[0]:.0f} and {curve.iloc[1]:.0f} ({curve.iloc[0] / curve.iloc[1] - 1:.1%} apart; "
+            f"Mann–Whitney p {p_top:.2g} over the seeds, two-sided): one robot is 0.056 of R, and the per-seed "
+            "optimum falls on "
             + ", ".join(f"N_s = {k:g} in {c} seed{'s' if c != 1 else ''}" for k, c in per_seed.items())
             + f" of {len(res['r_opt_per_seed'])}; the optimum of the median curve is R = {res['curve_r_opt']:.2f}"
         )
@@ -415,7 +435,7 @@ def _section_table1(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict, di
         "|---|---|" + "---|" * len(t1),
     ]
     for n in sorted(set().union(*[set(r["curve"].index) for r in t1.values()])):
-        vals = " | ".join(f"{t1[a]['curve'].get(n, np.nan):.1f}" for a in sorted(t1))
+        vals = " | ".join(f"{t1[a]['curve'][n]:.1f}" if n in t1[a]["curve"].index else "–" for a in sorted(t1))
         lines.append(f"| {n:g} | {n / N:.2f} | {vals} |")
     return lines + [""], status, t1
 
@@ -483,36 +503,168 @@ def _section_fig9(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict]:
     return lines, status
 
 
-def _section_fig10(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict]:
+def _fig10_checks(med: pd.DataFrame) -> tuple[list[tuple[str, str, bool]], dict]:
+    """The four checks of the paper's reading of Fig. 10 (Sect. 5.4) on one arena's cell medians
+    (columns m, k, mae, switches_total, p): the m-profile is, per m, the median over k of the
+    cells' medians, the k-profile the same per k."""
+    by_m = med.groupby("m")[["mae", "switches_total", "p"]].median()
+    by_k = med.groupby("k")[["mae", "switches_total", "p"]].median()
+    best_mae, best_p = float(by_m.mae.idxmin()), float(by_m.p.idxmax())
+    s = med.switches_total
+    dark = s.min() + 0.25 * (s.max() - s.min())  # the darkest quarter of the map's grey scale
+    high_m = med[med.m >= 5]
+    spread_m = by_m.max() - by_m.min()
+    spread_k = by_k.max() - by_k.min()
+    n_dark = int((high_m.switches_total <= dark).sum())
+    spreads = ", ".join(
+        f"{label} {spread_m[c]:{f}} against {spread_k[c]:{f}}"
+        for c, label, f in (("mae", "MAE", ".3f"), ("switches_total", "S_tot", ".0f"), ("p", "P/P_max18", ".2f"))
+    )
+    checks = [
+        (f"(a) MAE lowest at m = {best_mae:g}", f"(a) the lowest MAE at m = {best_mae:g}", 5 <= best_mae <= 15),
+        (
+            f"(b) {n_dark} of {len(high_m)} cells",
+            f"(b) {n_dark} of the {len(high_m)} cells with m ≥ 5 have S_tot ≤ {dark:.0f} (the darkest quarter)",
+            bool(len(high_m)) and n_dark == len(high_m),
+        ),
+        (f"(c) P highest at m = {best_p:g}", f"(c) the highest P/P_max18 at m = {best_p:g}", 5 <= best_p <= 15),
+        (
+            "(d) m > k" if bool((spread_m > spread_k).all()) else "(d) not m > k",
+            f"(d) spread over m against over k: {spreads}",
+            bool((spread_m > spread_k).all()),
+        ),
+    ]
+    return checks, {"by_m": by_m, "by_k": by_k}
+
+
+def _section_fig10(t: pd.DataFrame, figures: Path, t1: dict) -> tuple[list[str], dict]:
     sub = t[t.sweep == "fig10"]
     lines = ["## Fig. 10: m × k", ""]
     if sub.empty:
         return lines + ["(not run: `swarm-mj sweep runs/brutschy2012/fig10.toml`)", ""], {}
-    lines += [f"{_runs_note(sub, 'cells')}. Heat maps of the medians: `fig10_<arena>_<metric>.png`.", ""]
-    held, total, detail = 0, 0, []
+    p_max = {arena: t1[arena]["p_max"] for arena in t1}
+    lines += [
+        f"{_runs_note(sub, 'cells')}: both arenas × shift m × steepness k, the medians of each cell as the paper's "
+        "Fig. 10 (its grid: m = 0, 5, …, 50 × k = 0.01, 0.5, …, 5, 100 runs a cell; ours a part of it). The MAE is "
+        "against the paper's R_opt (0.5 symmetric, 0.67 asymmetric: the sweep's `scenario.r_opt`), P/P_max18 "
+        "against our Table 1 P_max18 of the arena "
+        + ", ".join(f"({a}: {p:.1f})" for a, p in sorted(p_max.items()))
+        + ". Heat maps as the paper's (darker is better): `fig10_<arena>_<metric>.png`.",
+        "",
+        "The paper's reading (Sect. 5.4): the MAE is low for m ∈ [5, 15] (and small k), S_tot is low for every "
+        "m ≥ 5, P/P_max18 is good for m ∈ [5, 15], and m matters more than k, in both arenas. Our checks, per "
+        "arena: (a) the m of the lowest MAE (median over k of the cells' medians) lies in [5, 15]; (b) every "
+        "cell with m ≥ 5 has a median S_tot in the darkest quarter of the map (at most min + ¼ (max − min)); "
+        "(c) the m of the highest P/P_max18 (likewise) lies in [5, 15]; (d) for each metric the spread "
+        "(max − min) of the m-profile (median over k, per m) exceeds that of the k-profile (median over m, "
+        "per k).",
+        "",
+    ]
+    held, total, detail, failed, reasons = 0, 0, [], [], []
     for arena, g in sub.groupby("arena"):
         med = g.groupby(["m", "k"])[["mae", "switches_total", "objects_collected"]].median().reset_index()
-        for col, label in (("mae", "MAE"), ("switches_total", "S_tot"), ("objects_collected", "P")):
+        med["p"] = med.objects_collected / p_max[arena] if arena in p_max else np.nan
+        for col, label, fmt, cmap in (
+            ("mae", "MAE", "{:.3f}", "Greys_r"),
+            ("switches_total", "S_tot", "{:.0f}", "Greys_r"),
+            ("p", "P/P_max18", "{:.2f}", "Greys"),
+        ):
             fig, ax = plt.subplots(figsize=(6, 4))
-            plots.heat_map(ax, med, "k", "m", col, fmt="{:.2f}" if col == "mae" else "{:.0f}")
+            table = plots.heat_map(ax, med, "k", "m", col, cmap=cmap, fmt=fmt)
             ax.set_title(f"{arena}: median {label}")
             plots.save(fig, figures / f"fig10_{arena}_{col}.png")
-        best = med.loc[med.mae.idxmin()]
-        total += 1
-        held += 5 <= best.m <= 15
-        detail.append(f"{arena} m = {best.m:g}, k = {best.k:g} (MAE {best.mae:.3f})")
-        lines.append(f"- {arena}: lowest median MAE {best.mae:.3f} at m = {best.m:g}, k = {best.k:g}.")
+            lines += [
+                f"**{arena}, median {label}** (rows m, columns k):",
+                "",
+                "| m \\ k | " + " | ".join(f"{k:g}" for k in table.columns) + " |",
+                "|---|" + "---|" * len(table.columns),
+            ]
+            lines += [
+                f"| {m:g} | " + " | ".join(fmt.format(v) if np.isfinite(v) else "–" for v in row) + " |"
+                for m, row in table.iterrows()
+            ]
+            lines.append("")
+        checks, prof = _fig10_checks(med)
+        by_m = prof["by_m"]
+        lines += [
+            f"**{arena}, the m-profile** (per m, the median over k of the cells' medians):",
+            "",
+            "| m | MAE | S_tot | P/P_max18 |",
+            "|---|---|---|---|",
+        ]
+        lines += [f"| {m:g} | {r.mae:.3f} | {r.switches_total:.0f} | {r.p:.3f} |" for m, r in by_m.iterrows()]
+        lines.append("")
+        inside = by_m[(by_m.index >= 5) & (by_m.index <= 15)]
+        s_tot = med.switches_total
+        many = med[(med.m >= 5) & (s_tot > s_tot.min() + 0.25 * (s_tot.max() - s_tot.min()))]
+        # the seeds' scatter: per cell the range over its seeds, the median over the cells of 5 <= m <= 25
+        rng = g.assign(p=g.objects_collected / p_max.get(arena, np.nan)).groupby(["m", "k"])[["mae", "p"]]
+        scatter = (rng.max() - rng.min()).reset_index()
+        scatter = scatter[(scatter.m >= 5) & (scatter.m <= 25)][["mae", "p"]].median()
+        why = []
+        for col, label, best, f in (
+            ("mae", "MAE", by_m.mae.idxmin(), ".3f"),
+            ("p", "P/P_max18", by_m.p.idxmax(), ".3f"),
+        ):
+            if len(inside) and not 5 <= best <= 15:
+                ref = inside[col].idxmin() if col == "mae" else inside[col].idxmax()
+                gap = abs(by_m.loc[best, col] - inside.loc[ref, col])
+                why.append(
+                    f"{arena} {label} {by_m.loc[best, col]:{f}} at m = {best:g} against {inside.loc[ref, col]:{f}} at "
+                    f"m = {ref:g}, the best in [5, 15] (a gap of {gap:{f}}; a cell's 3 seeds span {scatter[col]:{f}}, "
+                    "the median over the cells of 5 ≤ m ≤ 25)"
+                )
+        if len(many):
+            why.append(
+                f"{arena} S_tot {many.switches_total.min():.0f}–{many.switches_total.max():.0f} at "
+                + ", ".join(f"m = {m:g}, k = {'/'.join(f'{k:g}' for k in c.k)}" for m, c in many.groupby("m"))
+            )
+        reasons += why
+        held += sum(ok for *_, ok in checks)
+        total += len(checks)
+        detail.append(f"{arena}: " + ", ".join(f"{short} {'✓' if ok else '✗'}" for short, _, ok in checks))
+        failed += [f"{arena} {text}" for _, text, ok in checks if not ok]
+        lines.append(
+            f"- {arena}: " + "; ".join(f"{text} ({'holds' if ok else 'fails'})" for _, text, ok in checks) + "."
+        )
+    lines.append("")
+    seeds = sub.groupby("overrides").seed.nunique()
+    paper_m, paper_k = set(np.arange(0.0, 50.1, 5.0)), {0.01, *np.arange(0.5, 5.01, 0.5)}
+    missing_m = sorted(paper_m - set(sub.m))
+    missing_k = sorted(paper_k - set(sub.k))
+    grid_note = (
+        f"{seeds.min()}–{seeds.max()}" if seeds.min() != seeds.max() else f"{seeds.min()}"
+    ) + f" seeds a cell (the paper's 100), on {sub.m.nunique()} × {sub.k.nunique()} of the paper's 11 × 11 cells"
+    if missing_m or missing_k:
+        grid_note += (
+            " (not run: "
+            + ", ".join(
+                f"{name} = {', '.join(f'{v:g}' for v in vals)}"
+                for name, vals in (("m", missing_m), ("k", missing_k))
+                if vals
+            )
+            + ")"
+        )
     status = {
         "fig10": (
             "Fig. 10: m × k",
-            PAPER["fig10"],
-            "lowest median MAE at " + "; ".join(detail),
+            "MAE low for m ∈ [5, 15] and small k; S_tot low for m ≥ 5; P/P_max18 best for m ∈ [5, 15]; m matters "
+            "more than k; both arenas",
+            "; ".join(detail),
             _runs_note(sub, "cells"),
             _verdict(held, total),
-            "the lowest median MAE at m in [5, 15], each arena",
+            f"checks (a)–(d) of the Fig. 10 section in both arenas ({held} of {total} hold)",
+            (
+                "; ".join(reasons)
+                + "; S_tot: with a large k the sigmoid of Eq. 2 is shallow (θ = −m / k at d = 0), so at a small m "
+                "the robots switch at short delays already, where the paper's Fig. 10b is low for every m ≥ 5; "
+                f"{grid_note}"
+            )
+            if failed
+            else "",
         )
     }
-    return lines + [""], status
+    return lines, status
 
 
 def _section_fig11(
@@ -1191,18 +1343,29 @@ def _section_fidelity(t: pd.DataFrame) -> tuple[list[str], dict]:
     lines += [
         f"{_runs_note(sub, 'levels')}.",
         "",
-        "| fidelity | P (median) | final R (median) | MAE (median) | runs |",
-        "|---|---|---|---|---|",
+        "| fidelity | P (25/50/75 %) | final R (25/50/75 %) | MAE (25/50/75 %) | S_tot (25/50/75 %) | runs |",
+        "|---|---|---|---|---|---|",
     ]
-    lines += [
-        f"| {f} | {r.objects_collected:.1f} | {r.allocation_ratio_final:.2f} | {r.mae:.3f} | {runs[f]} |"
-        for f, r in med.iterrows()
-    ]
+    for f, g in sub.groupby("fidelity"):
+        lines.append(
+            f"| {f} | {q(g.objects_collected, fmt='{:.0f}')} | {q(g.allocation_ratio_final)} | "
+            f"{q(g.mae, fmt='{:.3f}')} | {q(g.switches_total, fmt='{:.0f}')} | {runs[f]} |"
+        )
     status = {}
     if {"full", "fast"} <= set(med.index):
         dp = abs(med.loc["full", "objects_collected"] / med.loc["fast", "objects_collected"] - 1)
         dr = abs(med.loc["full", "allocation_ratio_final"] - med.loc["fast", "allocation_ratio_final"])
-        lines += ["", f"Median P differs by {dp:.1%}, median final R by {dr:.3f}.", ""]
+        a, b = (sub[sub.fidelity == f] for f in ("full", "fast"))
+        mw = ", ".join(
+            f"{label} {mannwhitneyu(a[c], b[c], alternative='two-sided').pvalue:.2g}"
+            for c, label in (("objects_collected", "P"), ("mae", "MAE"), ("switches_total", "S_tot"))
+        )
+        lines += [
+            "",
+            f"Median P differs by {dp:.1%}, median final R by {dr:.3f}; full against fast, Mann–Whitney p "
+            f"(two-sided): {mw}.",
+            "",
+        ]
         status["fidelity"] = (
             "fidelity check (ours)",
             "–",
@@ -1218,7 +1381,6 @@ def _section_fidelity(t: pd.DataFrame) -> tuple[list[str], dict]:
 REASONS = {
     "fig9": "our transfer costs (the storers' camera search of the interface, the 2 s transfer, the interface "
     "delay) differ from the paper's, and they set where a single group stops winning; few seeds per point",
-    "fig10": "few seeds per cell and a corner of the grid",
     "fig11_m0": "see the S_2min and P/P_max18 columns of the Fig. 11 section",
     "fig11_m8": "our P_max18 and R_opt come from few Table 1 seeds, which moves P/P_max18 and the MAE against our "
     "R_opt; the MAE against the paper's 0.67 is in the Fig. 11 table too",
@@ -1262,7 +1424,13 @@ def _made(study: Path, t: pd.DataFrame) -> list[str]:
         "```bash",
     ]
     for name in sorted(t.sweep.unique()):
-        lines.append(_command(study, name, t[t.sweep == name], files))
+        sub = t[t.sweep == name]
+        # conditions run at different seeds (a sweep extended in parts): one command per part
+        seeds = sub.groupby("overrides").seed.agg(lambda x: tuple(sorted(set(x))))
+        parts = sorted(set(seeds), key=lambda x: (-len(x), x))
+        for i, part in enumerate(parts):
+            command = _command(study, name, sub[sub.overrides.isin(seeds.index[seeds == part])], files)
+            lines.append(command if i == 0 else command.replace(f"--out OUT/{name}", f"--out OUT/{name}_{i + 1}"))
     lines += ["```", ""]
     failed = t[t.status != "ok"]
     if len(failed):
@@ -1299,7 +1467,7 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
     sections = [
         (t1_lines, st_t1),
         _section_fig9(t, figures),
-        _section_fig10(t, figures),
+        _section_fig10(t, figures, t1),
         _section_fig11(t, series, figures, r_opt, p_max),
         _section_fig12(t, figures),
         _section_fig13(t, series, figures, p_max),
