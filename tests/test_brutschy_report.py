@@ -11,7 +11,6 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import pytest
 from conftest import cli
 
 b12 = importlib.import_module("swarm_mj.reports.brutschy2012")  # the package's name is the report function
@@ -93,14 +92,17 @@ def test_extract_replaces_the_runs_it_ran_again_and_keeps_the_others(tmp_path):
     text = (study / "REPORT.md").read_text()
     assert "| Fig. 11, m = 8 |" in text and "| Table 1, asymmetric: R_opt | – | – | – | not run | – |" in text
     assert "swarm-mj sweep runs/brutschy2012/fig11.toml --out OUT/fig11 --repetitions 4 --grid " in text
-    # another grid of a sweep with series: its run ids would name other conditions, refused
-    third = _fake_output(tmp_path / "c", [1], [50.0], 300.0)
-    with pytest.raises(ValueError, match="run ids"):
-        b12.extract(study, [third], study / "results")
     # a regeneration from the tables alone writes the same report
     before = (study / "REPORT.md").read_bytes()
     assert cli("report", study, "--figures", tmp_path / "f") == 0
     assert (study / "REPORT.md").read_bytes() == before
+    # another grid of a sweep with series (a reduced design): its run ids name other conditions,
+    # so it replaces the sweep's rows and series instead of mixing them
+    third = _fake_output(tmp_path / "c", [1], [50.0], 300.0)
+    b12.extract(study, [third], study / "results")
+    runs, series = b12.load_tables(study / "results")
+    assert list(runs.m) == [50.0] and list(runs.objects_collected) == [301.0]
+    assert len(series) == 721 and set(series.run_id) == set(runs.run_id)
 
 
 def test_switches_per_two_minute_window_by_hand():

@@ -147,7 +147,8 @@ def _condition(study: Path, sweep: dict, row: pd.Series) -> dict:
 
 def extract(study: Path, outputs: list[Path], results: Path) -> None:
     """Add the runs of ``outputs`` to ``results``/runs.csv.gz and series.csv.gz (replacing the
-    earlier rows of the same sweep, condition and seed; keeping the others)."""
+    earlier rows of the same sweep, condition and seed; keeping the others, unless a sweep with
+    series ran another grid, whose run ids name other conditions: then it replaces them all)."""
     if not outputs:
         return
     results.mkdir(parents=True, exist_ok=True)
@@ -176,11 +177,10 @@ def extract(study: Path, outputs: list[Path], results: Path) -> None:
         again = np.array([(o, s) in key for o, s in zip(runs.overrides, runs.seed, strict=True)], bool)
         kept = runs[same & ~again]
         if sweep["name"] in SERIES_SWEEPS and set(kept.run_id) & set(new.run_id):
-            raise ValueError(
-                f"{out}: its run ids name other conditions than the committed {sweep['name']} rows of the same ids "
-                "(a different grid); give an output of the committed grid"
-            )
-        dropped = set(runs[same & again].run_id) - set(kept.run_id)
+            # another grid (a reduced design): its run ids name other conditions than the committed
+            # rows of the same ids, whose series they would mix with: it replaces the sweep's rows
+            kept = runs.iloc[0:0]
+        dropped = set(runs[same].run_id) - set(kept.run_id)
         runs = pd.concat([runs[~same], kept, new])
         series = pd.concat(
             [series[(series.sweep != sweep["name"]) | ~series.run_id.isin(dropped | set(new.run_id))]]
