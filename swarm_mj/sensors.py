@@ -88,6 +88,11 @@ def _camera_targets(poses, objects, led_rgb, led_height, object_height, object_c
     return pos, colour, owner
 
 
+def _no_blobs(n: int, k: int) -> Blobs:
+    """A camera that sees nothing: (n, k) slots, none valid."""
+    return Blobs(np.full((n, k), np.inf), np.zeros((n, k)), np.zeros((n, k, 3)), np.zeros((n, k), bool))
+
+
 class GroupSenses:
     """Evaluates a group's senses from world truth (the sensor layer's side of the world).
 
@@ -186,11 +191,10 @@ class GroupSenses:
         """Blobs from ``targets`` (T, 3 positions), skipping targets owned by the robot itself;
         walls hide targets, robots do not."""
         rt, k, n = self.rtype, self.max_blobs, len(poses)
-        nothing = Blobs(np.full((n, k), np.inf), np.zeros((n, k)), np.zeros((n, k, 3)), np.zeros((n, k), bool))
         read = "camera" in self.reads
         noisy = self.noise["camera_distance_sd"] > 0 or self.noise["camera_distance"] > 0
         if len(targets) == 0 or k == 0 or not (read or noisy):
-            return nothing
+            return _no_blobs(n, k)
         idx, dist, bearing = nearest_targets(
             poses, rt.camera_height, self.robots, float(self.camera_range), k, targets, target_owner, shapes.wall_args()
         )
@@ -200,7 +204,7 @@ class GroupSenses:
             d = d + self.rng.normal(0.0, self.noise["camera_distance_sd"], size=d.shape)
         dist[valid] = _noisy(d, self._draws("camera_distance", d.shape), 0.0, np.inf, np.nan, np.nan)
         if not read:  # cast only for its noise draws, whose number is the blobs seen
-            return nothing
+            return _no_blobs(n, k)
         colour = np.where(valid[..., None], target_colour[idx], 0.0)
         return Blobs(dist, bearing, colour, valid)
 

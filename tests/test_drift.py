@@ -38,12 +38,7 @@ def test_drift_model_reaches_the_actuators_and_doubles_the_curvature():
         world = make_world(fidelity="fast", poses=[[2.5, 1.5, 0.0]], drift_mu=mu, drift_model=model)
         assert world.groups[0].actuators.drift_model == model
         b = world.groups[0].rtype.wheel_separation
-        drive(world, 0.1, 0.1, 0.5)
-        path = []
-        for _ in range(60):
-            drive(world, 0.1, 0.1, 0.1)
-            path.append(world.poses()[0, :2].copy())
-        radius[model] = _fit_circle(np.asarray(path))[1]
+        radius[model] = _fit_circle(_straight_path(world))[1]
     # kinematic radii: b (1 + mu / 2) / mu as printed, b / (2 mu) with both tracks changed
     assert radius["as_printed"] == pytest.approx(b * (1 + mu / 2) / mu, rel=0.15)
     assert radius["left_forward"] == pytest.approx(b / (2 * mu), rel=0.15)
@@ -59,6 +54,16 @@ def test_mu_is_rayleigh():
     assert np.all(actuation.sample_mu(rng, 0.0, 5) == 0)
 
 
+def _straight_path(world) -> np.ndarray:
+    """(60, 2) positions of robot 0, 0.1 s apart, commanded straight at 0.1 m/s after 0.5 s."""
+    drive(world, 0.1, 0.1, 0.5)
+    path = []
+    for _ in range(60):
+        drive(world, 0.1, 0.1, 0.1)
+        path.append(world.poses()[0, :2].copy())
+    return np.asarray(path)
+
+
 def _fit_circle(xy: np.ndarray) -> tuple[np.ndarray, float]:
     a = np.column_stack([2 * xy, np.ones(len(xy))])
     sol = np.linalg.lstsq(a, (xy**2).sum(axis=1), rcond=None)[0]
@@ -71,12 +76,7 @@ def test_fixed_mu_curves_left_with_kinematic_radius(robot_fidelity, mu):
     robot, fidelity = robot_fidelity
     world = make_world(robot=robot, fidelity=fidelity, poses=[[2.5, 1.5, 0.0]], drift_mu=mu)
     b = world.groups[0].rtype.wheel_separation
-    drive(world, 0.1, 0.1, 0.5)
-    path = []
-    for _ in range(60):
-        drive(world, 0.1, 0.1, 0.1)
-        path.append(world.poses()[0, :2].copy())
-    centre, radius = _fit_circle(np.asarray(path))
+    centre, radius = _fit_circle(_straight_path(world))
     expected = b * (1 + mu / 2) / mu
     print(f"{robot}/{fidelity} mu={mu}: radius {radius:.4f} m, kinematic {expected:.4f} m")
     assert radius == pytest.approx(expected, rel=0.15)
