@@ -98,6 +98,8 @@ MEMORY = np.dtype(
         ("lost", np.int32),  # times lost so far
         ("rw_time", np.float64),  # random walk so far, s (lost or searching before any object)
         ("t_seen", np.float64),  # s since the object approached or gripped now was perceived
+        ("sel_updates", np.int32),  # cost_based: updates the selected entry had had when it was selected
+        ("sel_fewest", np.bool_),  # cost_based: the selected entry had the fewest updates of the table
     ],
     align=True,
 )
@@ -286,6 +288,10 @@ class TaskPartition(Controller):
         "lost": "times the robot got lost so far",
         "random_walk_time": "s the robot random-walked so far",
         "carrying": "whether the robot is on its way to drop an object (bool)",
+        "selected_untried": "cost_based: the length selected this cycle had never been updated (Eq. 3) "
+        "(1/0; nan: none selected, or another algorithm)",
+        "selected_fewest": "cost_based: the length selected this cycle had the fewest updates of the "
+        "robot's table (1/0; nan: none selected, or another algorithm)",
     }
 
     @classmethod
@@ -338,7 +344,7 @@ class TaskPartition(Controller):
             self.memory = np.zeros(n, dtype=MEMORY)
             self.state = self.memory["state"]
             self.cost = np.zeros((n, MAX_L))
-            self.measured = np.zeros((n, MAX_L), bool)  # the entries updated at least once
+            self.updates = np.zeros((n, MAX_L), np.int32)  # how often each entry was updated (Eq. 3)
         m = self.memory
         for field in MEMORY.names:
             m[field][ids] = 0
@@ -350,7 +356,7 @@ class TaskPartition(Controller):
         m["best_dist"][ids] = np.inf
         m["state"][ids] = EXPLORE
         self.cost[ids] = 0.0
-        self.measured[ids] = False
+        self.updates[ids] = 0
         self._init_costs(ids, 0)
 
     def _init_costs(self, rows: np.ndarray, first: np.ndarray | int) -> None:
@@ -363,8 +369,8 @@ class TaskPartition(Controller):
         first = np.broadcast_to(np.asarray(first), (len(rows),))
         for r, f in zip(rows, first, strict=True):
             self.cost[r, f:] = self.rng.uniform(lo, hi, MAX_L - f)
-            if known_mean and self.measured[r, :f].any():
-                self.cost[r, f:] += self.cost[r, :f][self.measured[r, :f]].mean()
+            if known_mean and self.updates[r, :f].any():
+                self.cost[r, f:] += self.cost[r, :f][self.updates[r, :f] > 0].mean()
 
     @property
     def d_hat(self) -> np.ndarray:
@@ -379,12 +385,15 @@ class TaskPartition(Controller):
         length = np.where(sel == 0, np.inf, sel * self.params["delta"]).astype(float)
         if self.params["algorithm"] == "fixed" and self.params["L"] > 0:
             length = np.where(sel > 0, float(self.params["L"]), length)
+        counted = (sel != NO_SELECTION) & (self.params["algorithm"] == "cost_based")
         return {
             "selected_L": np.where(sel == NO_SELECTION, np.nan, length),
             "table_size": m["n_L"].astype(float),
             "lost": m["lost"].astype(float),
             "random_walk_time": m["rw_time"].copy(),
             "carrying": m["state"] == TO_NEST,
+            "selected_untried": np.where(counted, m["sel_updates"] == 0, np.nan),
+            "selected_fewest": np.where(counted, m["sel_fewest"], np.nan),
         }
 
     def step(self, obs: Observation) -> Command:
@@ -425,7 +434,7 @@ class TaskPartition(Controller):
             bool(p["ignore_objects_on_return"]),
             NEST_INDEX_MODES.index(p["nest_index"]),
         )
-        _step(sense, self.memory, self.cost, self.measured, params, out)
+        _step(sense, self.memory, self.cost, self.updates, params, out)
         m = self.memory
         grown = np.flatnonzero(m["new_from"] >= 0)
         if len(grown):
@@ -445,15 +454,15 @@ class TaskPartition(Controller):
 
 
 @numba.njit(cache=True, nogil=True)
-def _step(sense, memory, cost, measured, params, out):
+def _step(sense, memory, cost, updates, params, out):
     """One control cycle of every robot: transitions, cost updates, then the actions. Updates the
-    records (``memory``), cost tables and their ``measured`` flags in place; writes ``out``."""
+    records (``memory``), cost tables and their update counts in place; writes ``out``."""
     for i in range(len(memory)):
         r = memory[i]
         r.selected = NO_SELECTION
         r.new_from = -1
         r.need_grip_time = False
-        _transitions(i, r, cost[i], measured[i], sense, params, out)
+        _transitions(i, r, cost[i], updates[i], sense, params, out)
         _account(r, params.dt)
         _actions(i, r, sense, params, out)
 
@@ -490,7 +499,7 @@ def _get_lost(r):
 
 
 @numba.njit(cache=True, nogil=True)
-def _transitions(i, r, cost, measured, sense, params, out):
+def _transitions(i, r, cost, updates, sense, params, out):
     """Figs. 1 and 4: one robot's transitions; at a grip the cost update and the selection, at the
     nest the update of D̂."""
     odom = sense.odometry[i]
@@ -538,7 +547,7 @@ def _transitions(i, r, cost, measured, sense, params, out):
             r.ignore = IGNORE_AFTER_FAILURE
     elif s == GRIP_WAIT:
         if sense.holding[i]:
-            _gripped(r, cost, measured, odom, sense.u[i], params)
+            _gripped(r, cost, updates, odom, sense.u[i], params)
         elif sense.grip_result[i] == GRIP_NOTHING_IN_REACH:
             _set_state(r, APPROACH)
             r.unseen = 0.0
@@ -577,23 +586,25 @@ def _start_return(r):
 
 
 @numba.njit(cache=True, nogil=True)
-def _gripped(r, cost, measured, odom, u, params):
+def _gripped(r, cost, updates, odom, u, params):
     """A grip marks a new subtask: Eq. 3-4's update for the last one, then the choice of L."""
     a = params.algorithm
     if a == COST_BASED and r.has_subtask and r.sel >= 0:
         length = r.d_hat if r.sel == 0 else params.delta * r.sel
         c_bar = subtask_cost(r.d_hat, length, r.theta_n, r.theta_g, r.theta_rw)
-        if params.initial_cost_mode == KNOWN_MEAN and not measured.any():
+        if params.initial_cost_mode == KNOWN_MEAN and not updates.any():
             # the first measured cost: the entries that joined with their draw alone move to its scale
             for j in range(len(cost)):
                 cost[j] += c_bar
-        if params.initial_cost_mode == FIRST_MEASURED and not measured[r.sel]:
+        if params.initial_cost_mode == FIRST_MEASURED and updates[r.sel] == 0:
             cost[r.sel] = c_bar  # the first measurement replaces the random draw
         else:
             cost[r.sel] = update_cost(cost[r.sel], c_bar, params.alpha)
-        measured[r.sel] = True
+        updates[r.sel] += 1
     if a == COST_BASED:
         r.sel = epsilon_greedy(cost, r.n_L, params.epsilon, u[2], u[3])
+        r.sel_updates = updates[r.sel]
+        r.sel_fewest = updates[r.sel] == updates[: r.n_L].min()
     elif a == FIXED:
         r.sel = 0 if params.fixed_L <= 0.0 else 1
     elif a == NEVER:

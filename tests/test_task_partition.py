@@ -154,17 +154,19 @@ def test_initial_costs_uniform_or_on_the_measured_scale():
     _first_measurement(c)
     np.testing.assert_array_equal(c.cost[0, 1:8], draws[1:])
     assert c.cost[0, 0] == pytest.approx(0.75 * draws[0] + 0.25 * 90.0)
-    assert c.report()["selected_L"][0] != np.inf  # an unmeasured length is the cheapest
+    report = c.report()
+    assert report["selected_L"][0] != np.inf  # an unmeasured length is the cheapest ...
+    assert report["selected_untried"][0] == 1.0 and report["selected_fewest"][0] == 1.0  # ... so it is chosen
     # known_mean: the first measured cost lifts every unmeasured entry by C_bar (plus its draw)
     c = _controller(initial_cost_mode="known_mean")
     draws = c.cost[0, :8].copy()
     _first_measurement(c)
     np.testing.assert_allclose(c.cost[0, 1:8], 90.0 + draws[1:])
     assert c.cost[0, 0] == pytest.approx(0.75 * (90.0 + draws[0]) + 0.25 * 90.0)
-    assert c.measured[0, 0] and not c.measured[0, 1:].any()
+    assert c.updates[0, 0] == 1 and not c.updates[0, 1:].any()
     # ... and a length joining later starts at the mean of the measured costs plus its draw
     m = c.memory
-    c.cost[0, 3], c.measured[0, 3] = 130.0, True
+    c.cost[0, 3], c.updates[0, 3] = 130.0, 2
     mean = (c.cost[0, 0] + 130.0) / 2
     m["state"][0], m["sel"][0] = TO_NEST, 0
     m["target"][0] = [0.0, 4.7]  # D^ grows to 4.7 m: 10 entries
@@ -192,6 +194,25 @@ def test_first_measured_replaces_the_draw_then_eq3_averages():
     m["state"][0], m["has_subtask"][0], m["sel"][0] = GRIP_WAIT, True, 0
     c.step(_observation(1, holding=True))
     assert c.cost[0, 0] == pytest.approx(0.75 * 90.0 + 0.25 * 50.0)
+    assert c.updates[0, 0] == 3
+
+
+def test_selection_reports_say_whether_the_choice_explored():
+    """selected_untried / selected_fewest flag a cost-based choice of a length never updated, and
+    of the length with the fewest updates; a choice of the best-measured length flags neither."""
+    c = _controller(initial_cost_mode="first_measured")
+    c.updates[0, :8] = [3, 1, 2, 2, 2, 2, 2, 2]
+    c.cost[0, :8] = [200.0, 90.0, 80.0, 150.0, 150.0, 150.0, 150.0, 150.0]
+    _first_measurement(c)  # L_np's C_bar of 90 s: Eq. 3 leaves it at 172.5; index 2 is cheapest
+    report = c.report()
+    assert report["selected_L"][0] == 1.0
+    assert report["selected_untried"][0] == 0.0 and report["selected_fewest"][0] == 0.0
+    c.updates[0, 2] = 1  # now index 2 has as few updates as index 1
+    _first_measurement(c)
+    assert c.report()["selected_fewest"][0] == 1.0
+    fixed = _controller(algorithm="fixed", L=1.5)
+    _first_measurement(fixed)
+    assert np.isnan(fixed.report()["selected_untried"]).all()  # only cost_based robots choose by cost
 
 
 def test_a_returning_robot_takes_objects_near_its_target_unless_told_to_ignore_them():

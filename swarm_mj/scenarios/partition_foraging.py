@@ -14,7 +14,10 @@ the nest and not yet taken again), stock. Final metrics (summary.json): objects_
 objects_delivered_first_half / _second_half, transfers_per_object (mean grips after the first
 per delivered object), times_lost and random_walk_time (sums over robots, from the controllers'
 reports), selections (count of partition choices) and selected_q<k>_<L> (how often each L was
-selected in quarter k of the run; L in cm, "np" for L_np).
+selected in quarter k of the run; L in cm, "np" for L_np); for cost-based robots
+untried_share_q<k> and fewest_share_q<k>: the share of quarter k's choices that went to a length
+never updated yet, and to the length with the fewest updates of the robot's table (how much of
+the choosing is still exploring).
 
 Events: every partition choice is an event "partition" with detail "L=<m or np> n=<table size>"
 (robot, time); grips and drops come from the gripper.
@@ -91,6 +94,8 @@ class PartitionForaging(Scenario):
         self.changed = False
         self.duration = world.config.run.duration
         self.selections: dict[tuple[int, str], int] = {}
+        #: (quarter, report name) -> (cost-based selections, those the report flags)
+        self.learning: dict[tuple[int, str], tuple[int, int]] = {}
         self.prev_holding = np.zeros(world.n_robots, bool)
 
     def _to_stock(self, world: World, o: int) -> None:
@@ -143,6 +148,11 @@ class PartitionForaging(Scenario):
             world.log_event(int(r), "partition", f"L={shown} n={int(size[r])}")
             key = (q, selection_key(length))
             self.selections[key] = self.selections.get(key, 0) + 1
+        for name in ("selected_untried", "selected_fewest"):  # cost_based robots' choices only
+            flags = world.reported(name, np.nan)[rows]
+            flags = flags[~np.isnan(flags)]
+            seen, hits = self.learning.get((q, name), (0, 0))
+            self.learning[(q, name)] = (seen + len(flags), hits + int(np.count_nonzero(flags)))
 
     # --- objects --------------------------------------------------------------------------------
 
@@ -197,4 +207,8 @@ class PartitionForaging(Scenario):
         out["selections"] = float(sum(self.selections.values()))
         for (q, key), count in sorted(self.selections.items()):
             out[f"selected_q{q}_{key}"] = float(count)
+        for (q, name), (seen, hits) in sorted(self.learning.items()):
+            if seen:
+                short = name.removeprefix("selected_")
+                out[f"{short}_share_q{q}"] = hits / seen
         return out
