@@ -48,6 +48,7 @@ RUN_COLUMNS = [
     "transfers_per_object",
     "times_lost",
     "random_walk_time",
+    *(f"{kind}_share_q{q}" for kind in ("untried", "fewest") for q in range(1, 5)),
     "wall_seconds",
 ]
 #: the paper's findings, figure by figure (Sect. 5), as the text states them
@@ -60,7 +61,7 @@ PAPER = {
     "fig12": "D = 6 m: cost-based close to or below random_init",
     "fig13": "fixed 2.0 best before the change, never partition after it; at N = 10 eps = 0.3 beats eps = 0 "
     "after it; eps = 0.6 always below eps = 0.3",
-    "long": "(ours) with time to learn, cost-based approaches the best fixed L",
+    "long": "at 20 simulated h (Sect. 5.1): cost-based performs well (near the best fixed L), ahead of random_init",
     "fig14": "after the perception change eps = 0.3 and 0.6 move their peak to longer L (2.0 -> 3.5 m), eps = 0 not",
 }
 
@@ -664,38 +665,94 @@ def _section_exploration(t: pd.DataFrame, s: pd.DataFrame, figures: Path) -> tup
 
 
 def _section_long(t: pd.DataFrame) -> tuple[list[str], dict[str, str]]:
+    """Fig. 7's cost-based finding at the paper's run length (and any longer or shorter runs of
+    ``fig7_long.toml``): whole runs, halves, and the ratios to the best fixed L and random_init."""
     sub = t[t.sweep == "pini2013_long"]
-    lines = ["## Longer runs: does the cost-based algorithm catch up? (ours)", ""]
+    lines = ["## Fig. 7 at the paper's run length: does the cost-based algorithm catch up?", ""]
     if sub.empty:
         return lines + [_not_run("fig7_long.toml"), ""], {}
     lines += [
         f"`fig7_long.toml`: {_runs_note(sub)}. Objects delivered, median over seeds:",
         "",
-        "| N | sigma | case | whole run | first half | second half | times lost |",
-        "|---|---|---|---|---|---|---|",
+        "| hours | N | sigma | case | whole run | first half | second half | times lost | runs |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
-    second = sub.groupby(["N", "sigma", "case"]).objects_delivered_second_half.median()
-    for (n, sg, case), g in sub.groupby(["N", "sigma", "case"]):
+    keys = ["duration_h", "N", "sigma"]
+    for (h, n, sg, case), g in sub.groupby([*keys, "case"]):
         lines.append(
-            f"| {n} | {_sigma_label(sg)} | {case} | {g.objects_delivered.median():.0f} | "
+            f"| {h:g} | {n} | {_sigma_label(sg)} | {case} | {g.objects_delivered.median():.0f} | "
             f"{g.objects_delivered_first_half.median():.0f} | {g.objects_delivered_second_half.median():.0f} | "
-            f"{g.times_lost.median():.0f} |"
+            f"{g.times_lost.median():.0f} | {len(g)} |"
         )
-    ratios = []
-    for (n, sg), g in second.groupby(level=[0, 1]):
-        cases = g.droplevel([0, 1])
-        fixed = cases[[c for c in cases.index if c.startswith("fixed")]]
-        if "cost-based" in cases.index and len(fixed):
-            ratios.append((n, sg, cases["cost-based"] / fixed.max()))
-    detail = ", ".join(
-        f"N = {n}, {_sigma_label(sg)}: {r:.2f} of the best fixed L in the second half" for n, sg, r in ratios
+    rows = []
+    for (h, n, sg), g in sub.groupby(keys):
+        whole = g.groupby("case").objects_delivered.median()
+        second = g.groupby("case").objects_delivered_second_half.median()
+        fixed = [c for c in whole.index if c.startswith("fixed")]
+        if "cost-based" not in whole.index or not fixed:
+            continue
+        best = whole[fixed].idxmax()
+        rows.append(
+            dict(
+                h=h,
+                n=n,
+                sg=sg,
+                whole=whole["cost-based"] / whole[best],
+                second=second["cost-based"] / second[best],
+                rand=whole.get("random init", float("nan")),
+                cb=whole["cost-based"],
+            )
+        )
+    longest = max((r["h"] for r in rows), default=None)
+    checks = []
+    lines.append("")
+    for r in rows:
+        text = (
+            f"{r['h']:g} h, N = {r['n']}, {_sigma_label(r['sg'])}: {r['whole']:.2f} of the best fixed L over the "
+            f"whole run ({r['second']:.2f} in the second half)"
+        )
+        if np.isfinite(r["rand"]):
+            text += f", cost-based {r['cb']:.0f} against random_init {r['rand']:.0f}"
+        lines.append(f"- {text}.")
+        if r["h"] == longest:
+            checks += [r["whole"] >= 0.9] + ([r["cb"] > r["rand"]] if np.isfinite(r["rand"]) else [])
+    held = sum(checks)
+    detail = (
+        f"at {longest:g} h: {held} of {len(checks)} checks hold (whole run >= 0.90 of the best fixed L; ahead of "
+        "random_init), per condition above"
+        if checks
+        else "no condition with cost-based and a fixed L"
     )
-    held = sum(r >= 0.9 for *_, r in ratios)
-    lines += ["", f"{PAPER['long']}: {detail}.", ""]
-    return lines, {"long": _verdict(held, len(ratios), detail + " (criterion >= 0.90)")}
+    lines += ["", f"{PAPER['long']}: {_verdict(held, len(checks), detail)}.", ""]
+    return lines, {"long": _verdict(held, len(checks), detail)}
 
 
-def _section_differences(t: pd.DataFrame, s: pd.DataFrame, tested: list[str]) -> list[str]:
+def _learning_lines(t: pd.DataFrame) -> list[str]:
+    """How much of the cost-based robots' choosing is still exploring, per quarter of the run: the
+    share of choices of a length never updated yet, and of the length with the fewest updates."""
+    cols = [f"{kind}_share_q{q}" for kind in ("untried", "fewest") for q in range(1, 5)]
+    have = t[(t.algorithm == "cost_based") & t[cols].notna().any(axis=1)] if set(cols) <= set(t) else t.iloc[:0]
+    if have.empty:
+        return []
+    lines = [
+        "- Their choices are still exploring, measured per quarter of each run (median over seeds): the share of "
+        "choices of a length never updated by Eq. 3 ('untried'), and of the length with the fewest updates of the "
+        "robot's table ('fewest'); with near-zero initial costs and alpha = 0.25 an entry's estimate is "
+        "(1 - 0.75^k) of its cost after k updates, so a greedy robot prefers the least-updated lengths until "
+        "every entry has about eight:",
+        "",
+        "  | sweep | case | hours | N | sigma | untried q1-q4 | fewest q1-q4 | runs |",
+        "  |---|---|---|---|---|---|---|---|",
+    ]
+    for (sweep, case, h, n, sg), g in have.groupby(["sweep", "case", "duration_h", "N", "sigma"]):
+        med = g[cols].median()
+        untried = " / ".join(f"{med[f'untried_share_q{q}']:.2f}" for q in range(1, 5))
+        fewest = " / ".join(f"{med[f'fewest_share_q{q}']:.2f}" for q in range(1, 5))
+        lines.append(f"  | {sweep} | {case} | {h:g} | {n} | {_sigma_label(sg)} | {untried} | {fewest} | {len(g)} |")
+    return lines + [""]
+
+
+def _section_differences(t: pd.DataFrame, s: pd.DataFrame, tested: list[str], long: str) -> list[str]:
     """Where the cost-based robots fall behind, what the tables say about why, and what is untested."""
     lines = ["## Where we differ, and the likely reasons", ""]
     ran = set(t.sweep)
@@ -729,8 +786,9 @@ def _section_differences(t: pd.DataFrame, s: pd.DataFrame, tested: list[str]) ->
         f"- In the last quarter {share_np:.0%} of their choices are L_np and {beyond / total if total else 0:.1%} "
         "are lengths at or beyond D (entries a trip can never update once D^ overestimates D: a trap of Eqs. "
         "1-2 with the index recomputed at the nest; rare here).",
-        "- Time to learn explains part of it at most: in 8-hour runs the second half still reaches only the ratio "
-        "in 'Longer runs' of the best fixed L's.",
+        f"- Time to learn: our Fig. 7 runs last 2 h, the paper's 20 h; at its length (section 'Fig. 7 at the "
+        f"paper's run length'): {long}.",
+        *_learning_lines(t),
         "- A review of the controller against Sect. 3-4 found no transition or equation that departs from the "
         "paper; the mechanism it points to (read from the code and one 27-min probe run, not measured in these "
         "tables): Eq. 3 from near-zero random costs leaves an entry a quarter of its cost after one update, and a "
@@ -929,7 +987,7 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
         ("Fig. 12: D = 6 m", "fig12"),
         ("Fig. 13: exploration, objects", "fig13"),
         ("Fig. 14: exploration, selected L", "fig14"),
-        ("longer runs (ours)", "long"),
+        ("Fig. 7 at 20 h: cost-based", "long"),
     ]
     lines = [
         "# Pini et al. 2013: autonomous task partitioning by cost estimation: reproduction report",
@@ -952,7 +1010,8 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
     for label, key in rows:
         lines.append(f"| {label} | {PAPER[key]} | {status.get(key, 'not run')} |")
     lines += [f"| fidelity check | (ours) | {st_fid} |", ""]
-    lines += basic + long + env + dist + expl + fid + _section_differences(t, s, tested) + readings
+    differences = _section_differences(t, s, tested, st_long.get("long", "not run"))
+    lines += basic + long + env + dist + expl + fid + differences + readings
     lines += [
         "## Readings where the paper is silent or ambiguous",
         "",
