@@ -735,11 +735,11 @@ def _learning_lines(t: pd.DataFrame) -> list[str]:
     if have.empty:
         return []
     lines = [
-        "- Their choices are still exploring, measured per quarter of each run (median over seeds): the share of "
-        "choices of a length never updated by Eq. 3 ('untried'), and of the length with the fewest updates of the "
-        "robot's table ('fewest'); with near-zero initial costs and alpha = 0.25 an entry's estimate is "
-        "(1 - 0.75^k) of its cost after k updates, so a greedy robot prefers the least-updated lengths until "
-        "every entry has about eight:",
+        "- How long they explore, measured per quarter of each run (a quarter of 2 h is 30 min, of 20 h 5 h; "
+        "median over seeds): the share of choices of a length never updated by Eq. 3 ('untried'), and of the "
+        "length with the fewest updates of the robot's table ('fewest'). With near-zero initial costs and "
+        "alpha = 0.25 an entry's estimate is (1 - 0.75^k) of its cost after k updates, so a greedy robot "
+        "prefers the least-updated lengths until every entry has had about eight:",
         "",
         "  | sweep | case | hours | N | sigma | untried q1-q4 | fewest q1-q4 | runs |",
         "  |---|---|---|---|---|---|---|---|",
@@ -790,11 +790,11 @@ def _section_differences(t: pd.DataFrame, s: pd.DataFrame, tested: list[str], lo
         f"paper's run length'): {long}.",
         *_learning_lines(t),
         "- A review of the controller against Sect. 3-4 found no transition or equation that departs from the "
-        "paper; the mechanism it points to (read from the code and one 27-min probe run, not measured in these "
-        "tables): Eq. 3 from near-zero random costs leaves an entry a quarter of its cost after one update, and a "
-        "trip that reaches the nest updates the entry of the distance it travelled, so the entry of a long L is "
-        "updated only by trips that start at least L from the nest and can stay the cheapest, never measured; "
-        "robots whose first trip started at a dropped object keep a D^ far below D (5 of 20 under 2 m in the "
+        "paper; the mechanism it points to (read from the code and one 27-min probe run; the shares above measure "
+        "its first part): Eq. 3 from near-zero random costs leaves an entry a quarter of its cost after one "
+        "update, and a trip that reaches the nest updates the entry of the distance it travelled, so the entry of a "
+        "long L is updated only by trips that start at least L from the nest and can stay the cheapest, never "
+        "measured; robots whose first trip started at a dropped object keep a D^ far below D (5 of 20 under 2 m in the "
         "probe). A robot with one fixed L keeps no table and is immune to all of it.",
         "",
         "Readings tested (section 'Readings tested'), each against today's in the conditions of Fig. 7's runs:",
