@@ -216,3 +216,42 @@ def test_fig10_checks_by_hand():
     cells = _fig10_cells()
     cells.loc[(cells.m == 5.0) & (cells.k == 5.0), "switches_total"] = 300.0
     assert [ok for *_, ok in b12._fig10_checks(cells)[0]][1] is False
+
+
+def _fig12_runs(per_robot: dict[int, list[float]]) -> pd.DataFrame:
+    """Fig. 12 runs by hand: per swarm size N, the runs' P / N."""
+    rows = [
+        {
+            "sweep": "fig12",
+            "run_id": f"p{n:04d}-s{seed:04d}",
+            "overrides": json.dumps({"swarm.0.count": n}),
+            "N": n,
+            "seed": seed,
+            "objects_collected": v * n,
+            "duration_min": 60.0,
+            "fidelity": "fast",
+        }
+        for n, values in per_robot.items()
+        for seed, v in enumerate(values, 1)
+    ]
+    return pd.DataFrame(rows)
+
+
+def test_fig12_caveats_by_hand(tmp_path):
+    # P / N peaks at N = 20 and falls at N = 30 beyond the seeds' scatter (5 runs each, all of N = 30's below all
+    # of N = 20's: Mann-Whitney p 0.008), but P itself still grows to N = 30: the criterion holds, with a caveat
+    t = _fig12_runs({10: [15.0] * 5, 20: [21.0, 21.5, 22.0, 22.5, 23.0], 30: [18.0, 18.2, 18.5, 18.8, 19.0]})
+    _, status = b12._section_fig12(t, tmp_path)
+    assert status["fig12"][4] == "*reproduced*"
+    caveat = status["fig12"][7]
+    assert caveat.startswith("P itself does not fall at the high end: the median P is largest (555) at N = 30")
+    # 3 runs a size (p 0.1 at best) and P falling at N = 30: only the scatter is said
+    t = _fig12_runs({10: [15.0] * 3, 20: [21.0, 22.0, 23.0], 30: [14.0, 14.5, 15.0]})
+    _, status = b12._section_fig12(t, tmp_path)
+    caveat = status["fig12"][7]
+    assert "within the seeds' scatter (Mann–Whitney p 0.1" in caveat and "3 runs each" in caveat
+    assert "P itself" not in caveat
+    # no fall: not reproduced, no caveat
+    t = _fig12_runs({10: [15.0] * 3, 20: [16.0] * 3, 30: [17.0] * 3})
+    _, status = b12._section_fig12(t, tmp_path)
+    assert status["fig12"][4] == "*not reproduced*" and status["fig12"][7] == ""

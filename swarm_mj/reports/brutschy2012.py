@@ -808,6 +808,32 @@ def _section_fig12(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict]:
     plots.save(fig, figures / "fig12_swarm_size.png")
     peak = per.idxmax()
     falls = len(per) > 1 and peak < per.index.max() and per.iloc[-1] < per.max()
+    caveat = ""
+    if falls:
+        # the peak is the largest of many medians of few runs: is the fall more than the seeds' scatter? And the
+        # paper's P itself starts to decrease at the high end (Fig. 12a), which the criterion does not check
+        top, last = (sub[sub.N == n].objects_collected.to_numpy(float) / n for n in (peak, per.index.max()))
+        p_fall = mannwhitneyu(top, last, alternative="two-sided").pvalue if min(len(top), len(last)) > 1 else np.nan
+        size = g.size()
+        each = (
+            f"{_plural(int(size.min()), 'runs')} each"
+            if size.min() == size.max()
+            else f"{size.min()}–{size.max()} runs"
+        )
+        notes = []
+        if not p_fall < 0.05:
+            notes.append(
+                f"the fall from the peak ({per.max():.2f} at N = {peak}) to {per.iloc[-1]:.2f} at N = "
+                f"{per.index.max()} is within the seeds' scatter (Mann–Whitney p {p_fall:.2g} over the runs of the "
+                f"two sizes, two-sided), the peak being the highest of {_plural(len(per), 'medians')} of {each}"
+            )
+        if med.idxmax() == med.index.max():
+            notes.append(
+                f"P itself does not fall at the high end: the median P is largest ({med.max():.0f}) at N = "
+                f"{med.index.max()}, the largest N run, where the paper's starts to decrease (Fig. 12a, "
+                "interference)"
+            )
+        caveat = "; ".join(notes)
     status = {
         "fig12": (
             "Fig. 12: swarm size",
@@ -816,6 +842,8 @@ def _section_fig12(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict]:
             _runs_note(sub, "swarm sizes"),
             _verdict(int(falls), 1),
             "median P / N at the largest N below its peak at a smaller N",
+            "",
+            caveat,
         )
     }
     return lines + ["", "Figure `fig12_swarm_size.png`.", ""], status
@@ -845,6 +873,7 @@ def _fig13_stats(sub: pd.DataFrame, series: pd.DataFrame, sweep: str, p_max: flo
         "span": span,
         "pre": pre,
         "post": post,
+        "towards": towards,
         "share": float(np.mean(towards)) if len(towards) else 0.0,
         "n": len(towards),
         "s2_pre": np.concatenate(s2_pre) if s2_pre else np.array([]),
@@ -968,10 +997,19 @@ def _section_fig13(t: pd.DataFrame, series: pd.DataFrame, figures: Path, p_max: 
         "above), and the storers, who find harvesters waiting, seldom wait long enough to switch either"
     )
     if sf:
+        rose = sf["post"] > sf["pre"]
+        past = int(np.sum(rose & ~sf["towards"]))  # rose, but ended above 0.67 and farther from it than before
         reason += (
             f"; with fold_switch_wait = true (`fig13_fold`) R rose towards 0.67 in {sf['share']:.0%} of "
-            f"{sf['n']} runs and the median run collected {np.median(sf['rate'][:, 1]):.0f} objects in the "
-            f"{span:g} min after the move, but R before the move was {q(sf['pre'])} instead of 0.5"
+            f"{sf['n']} runs"
+            + (
+                f" (R rose in {np.mean(rose):.0%}, but in {past} of them it ended above 0.67, farther from it than "
+                f"before the move: end R {q(sf['post'])})"
+                if past
+                else ""
+            )
+            + f" and the median run collected {np.median(sf['rate'][:, 1]):.0f} objects in the {span:g} min after "
+            f"the move{', but' if sf['share'] >= 0.8 else ';'} R before the move was {q(sf['pre'])} instead of 0.5"
         )
     status["fig13"] = status["fig13"] + (reason,)
     if sf:
