@@ -755,7 +755,7 @@ def _learning_lines(t: pd.DataFrame) -> list[str]:
 def _section_differences(t: pd.DataFrame, s: pd.DataFrame, tested: list[str], long: str) -> list[str]:
     """Where the cost-based robots fall behind, what the tables say about why, and what is untested."""
     lines = ["## Where we differ, and the likely reasons", ""]
-    ran = set(t.sweep)
+    ran, every = set(t.sweep), t
     t = t[~t.sweep.isin(list(READINGS))]  # today's reading only (the others: 'Readings tested')
     s = s[~s.sweep.isin(list(READINGS))] if "sweep" in s else s
     cost = t[t.algorithm == "cost_based"]
@@ -788,7 +788,7 @@ def _section_differences(t: pd.DataFrame, s: pd.DataFrame, tested: list[str], lo
         "1-2 with the index recomputed at the nest; rare here).",
         f"- Time to learn: our Fig. 7 runs last 2 h, the paper's 20 h; at its length (section 'Fig. 7 at the "
         f"paper's run length'): {long}.",
-        *_learning_lines(t),
+        *_learning_lines(every),
         "- A review of the controller against Sect. 3-4 found no transition or equation that departs from the "
         "paper; the mechanism it points to (read from the code and one 27-min probe run; the shares above measure "
         "its first part): Eq. 3 from near-zero random costs leaves an entry a quarter of its cost after one "
