@@ -276,7 +276,9 @@ def test_physical_objects_are_harvested_handed_over_and_stored():
     sampler = Sampler(world)
     simulate(world, sampler)
     kinds = pd.Series([e["kind"] for e in world.events]).value_counts()
-    assert kinds.get("grip", 0) >= 3 and kinds.get("hand-over", 0) >= 2 and kinds.get("store", 0) >= 2, kinds
+    # at least one of each: how many hand-overs 600 s hold depends on the CPU (an Intel Xeon ran
+    # 2 or more, an AMD EPYC 1: runs agree bit for bit for the first one to two minutes only)
+    assert kinds.get("grip", 0) >= 3 and kinds.get("hand-over", 0) >= 1 and kinds.get("store", 0) >= 2, kinds
     assert world.scenario.collected == kinds["store"]
     # every object is somewhere sensible: in a gripper, in the arena, or waiting to go back
     pos = world.object_positions()
