@@ -45,6 +45,18 @@ def _window(text: str) -> tuple[float, float]:
     return start, end
 
 
+def _seeds(text: str) -> list[int]:
+    """``4-6`` or ``3,7,11``: the seeds of a sweep, each >= 0, none twice."""
+    first, dash, last = text.partition("-")
+    try:
+        seeds = list(range(int(first), int(last) + 1)) if dash else [int(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--seeds {text!r}: expected A-B (e.g. 4-6) or A,B,... (e.g. 3,7)") from None
+    if not seeds or min(seeds) < 0 or len(set(seeds)) != len(seeds):
+        raise argparse.ArgumentTypeError(f"--seeds {text!r}: need a non-empty range or list of distinct seeds >= 0")
+    return seeds
+
+
 def _positive(text: str) -> float:
     try:
         value = float(text)
@@ -124,7 +136,14 @@ def _sweep_parser(sub) -> None:
         sweep.add_argument(flag, type=Path, metavar="PEM", help=f"{what} for a tls:// scheduler (PEM file)")
     sweep.add_argument("--scheduler", metavar="ADDRESS", help="use an existing Dask cluster, e.g. tcp://host:8786")
     sweep.add_argument("--resume", action="store_true", help="run only what is missing in --out")
-    sweep.add_argument("--repetitions", type=int, help="replace the file's repetitions (seeds 1..R)")
+    seeds = sweep.add_mutually_exclusive_group()
+    seeds.add_argument("--repetitions", type=int, help="replace the file's repetitions (seeds 1..R)")
+    seeds.add_argument(
+        "--seeds",
+        type=_seeds,
+        metavar="A-B|A,B,...",
+        help="run these seeds instead, e.g. 4-6 to add seeds to a sweep in a second --out folder",
+    )
     sweep.add_argument(
         "--grid",
         action="append",
@@ -264,7 +283,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         return EXIT_USAGE
     try:
         load_plugins(args.plugins)
-        sweep = load_sweep(args.sweep, args.repetitions, args.grid, args.plugins, args.case)
+        sweep = load_sweep(args.sweep, args.seeds or args.repetitions, args.grid, args.plugins, args.case)
         security = tls_security(args.tls_ca_file, args.tls_cert, args.tls_key)
         table = run_sweep(sweep, args.out, args.workers, args.scheduler, args.resume, args.quiet, security)
     except (ConfigError, PluginError, OutputBusy) as exc:

@@ -115,7 +115,7 @@ def _key_exists(config: Config, key: str) -> bool:
 
 def load_sweep(
     path: Path | str,
-    repetitions: int | None = None,
+    repetitions: int | list[int] | None = None,
     grid: list[str] = (),
     plugins: list[str] = (),
     only_cases: list[str] = (),
@@ -123,7 +123,8 @@ def load_sweep(
     """Read and check a sweep file; errors name the key and what is allowed.
 
     Args:
-        repetitions: replaces the file's repetitions (e.g. fewer seeds than a paper's 100).
+        repetitions: replaces the file's repetitions (e.g. fewer seeds than a paper's 100): a
+            count (seeds 1..R) or a list of seeds.
         grid: ``key=[v1, v2]`` assignments replacing (or adding) grid entries.
         plugins: the plugins (already loaded here) whose names the base may use; every run
             loads them too, on whichever worker it runs.

@@ -239,6 +239,26 @@ def test_repetitions_and_grid_overrides(tmp_path):
     assert cli("sweep", SWEEP, "--out", tmp_path / "bad", "--quiet", "--grid", "run.duration=5") == 2
 
 
+def test_seeds_split_a_sweep_across_folders(tmp_path):
+    """--seeds 2-3 in a second folder gives the rows seeds 2 and 3 have in one sweep of seeds 1..3."""
+    common = ("--quiet", "--workers", "1", "--grid", "run.duration=[2]")
+    assert cli("sweep", SWEEP, "--out", tmp_path / "all", "--repetitions", "3", *common) == 0
+    assert cli("sweep", SWEEP, "--out", tmp_path / "first", "--seeds", "1", *common) == 0
+    assert cli("sweep", SWEEP, "--out", tmp_path / "rest", "--seeds", "2-3", *common) == 0
+    every = pd.read_parquet(tmp_path / "all" / "runs.parquet")
+    parts = pd.concat([pd.read_parquet(tmp_path / d / "runs.parquet") for d in ("first", "rest")])
+    assert sorted(parts["seed"]) == [1, 1, 2, 2, 3, 3]
+    key = ["point", "seed"]
+    pd.testing.assert_frame_equal(
+        _comparable(parts).sort_values(key).reset_index(drop=True),
+        _comparable(every).sort_values(key).reset_index(drop=True),
+    )
+    for bad in ("3-1", "a-b", "2,2", "-1", ""):
+        assert cli("sweep", SWEEP, "--out", tmp_path / "bad", "--seeds", bad, *common) == 2, bad
+    assert cli("sweep", SWEEP, "--out", tmp_path / "bad", "--seeds", "2", "--repetitions", "2", *common) == 2
+    assert not (tmp_path / "bad").exists()
+
+
 @pytest.mark.slow
 def test_sweep_killed_at_random_moments_resumes_to_the_same_table(tmp_path):
     """Ten SIGKILLs at seeded random moments (during start-up, between runs, while writing):
