@@ -28,6 +28,8 @@ WALL_RGB = (0.45, 0.3, 0.2)
 #: Collision bits shared by every model: 1 floor, 2 bodies (robots, walls, objects).
 FLOOR_BIT = 1
 BODY_BIT = 2
+#: Walls collide as boxes at most this long, m (see ``wall_pieces``).
+WALL_PIECE = 1.0
 
 
 @dataclass(frozen=True)
@@ -196,6 +198,34 @@ class ArenaLayout:
         return np.array([z.grey for z in self.zones], float)
 
 
+def wall_pieces(
+    boxes: list[tuple[str, list[float], list[float], float]], piece: float = WALL_PIECE
+) -> list[tuple[str, list[float], list[float], float]]:
+    """Wall boxes (``ArenaLayout.wall_boxes``) cut along their length into equal boxes at most
+    ``piece`` m long, named ``<wall>.<k>`` (a wall short enough keeps its name).
+
+    MuJoCo's broad and narrow phases bound a geom by its bounding sphere: a 6-m wall's reaches
+    3 m into the arena, so every robot within it went through a convex-convex test against the
+    wall every step (the world body holds them all), 80 % of ``mj_collision`` at 1000 robots on
+    the fast level. A piece in a static body of its own is paired only with what comes within
+    half a metre of it. Contacts are those of the whole wall except at the seams, where a robot
+    touching two pieces gets a contact from each.
+    """
+    out = []
+    for name, centre, half, yaw in boxes:
+        along = 0 if half[0] >= half[1] else 1  # the box's long horizontal axis
+        n = max(1, int(np.ceil(2 * half[along] / piece - 1e-9)))
+        angle = yaw + along * np.pi / 2
+        axis = np.array([np.cos(angle), np.sin(angle), 0.0])
+        size = list(half)
+        size[along] = half[along] / n
+        for k in range(n):
+            offset = (2 * k + 1 - n) * size[along]
+            pos = [float(v) for v in np.asarray(centre, float) + offset * axis]
+            out.append((name if n == 1 else f"{name}.{k}", pos, list(size), yaw))
+    return out
+
+
 def build_arena(layout: ArenaLayout) -> mujoco.MjSpec:
     """The arena as an MjSpec: floor, zones (visual), walls (collision), lights."""
     w, h = layout.size
@@ -235,8 +265,8 @@ def build_arena(layout: ArenaLayout) -> mujoco.MjSpec:
             conaffinity=0,
             group=2,
         )
-    for name, centre, half, yaw in layout.wall_boxes():
-        wb.add_geom(
+    for name, centre, half, yaw in wall_pieces(layout.wall_boxes()):
+        wb.add_body(name=name).add_geom(
             name=name,
             type=mujoco.mjtGeom.mjGEOM_BOX,
             size=half,

@@ -2,13 +2,20 @@
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
+import pytest
 from conftest import drive, make_world
 
+from swarm_mj.arena import WALL_PIECE, wall_pieces
 
-def test_pushing_into_wall_stays_inside(robot_fidelity):
+
+@pytest.mark.parametrize("y", [1.0, 0.5], ids=["at a seam", "mid-piece"])
+def test_pushing_into_wall_stays_inside(robot_fidelity, y):
+    """The east wall of a 2-m arena collides as two 1-m pieces: at their seam (y = 1) the robot
+    touches both and stops where it stops against one."""
     robot, fidelity = robot_fidelity
-    world = make_world(robot=robot, fidelity=fidelity, size=(2.0, 2.0), poses=[[1.7, 1.0, 0.0]])
+    world = make_world(robot=robot, fidelity=fidelity, size=(2.0, 2.0), poses=[[1.7, y, 0.0]])
     r = world.groups[0].rtype.body_radius
     for _ in range(10):
         drive(world, 0.2, 0.2, 1.0)
@@ -43,3 +50,43 @@ def test_resting_object_sleeps_and_is_pushed(robot_fidelity):
     before = world.object_positions()[0].copy()
     drive(world, 0.2, 0.2, 8.0)
     assert world.object_positions()[0][0] - before[0] > 0.2  # pushed ahead of the robot
+
+
+def test_wall_pieces_tile_each_wall():
+    """Pieces are equal, at most WALL_PIECE long, and cover their wall end to end, whether the
+    wall's box is long along its x (any yaw) or its y (the west and east walls)."""
+    boxes = [
+        ("w", [1.0, 2.0, 0.1], [1.3, 0.025, 0.1], 0.7),
+        ("v", [0.0, 1.0, 0.1], [0.025, 1.3, 0.1], 0.0),
+        ("short", [0.0, 0.0, 0.1], [0.4, 0.02, 0.1], 0.0),
+    ]
+    pieces = wall_pieces(boxes)
+    assert [p[0] for p in pieces] == ["w.0", "w.1", "w.2", "v.0", "v.1", "v.2", "short"]
+    for (name, centre, half, yaw), axis, along in (
+        (boxes[0], np.array([np.cos(0.7), np.sin(0.7), 0.0]), 0),
+        (boxes[1], np.array([0.0, 1.0, 0.0]), 1),
+    ):
+        ends = []
+        for _, c, h, y in (p for p in pieces if p[0].startswith(f"{name}.")):
+            assert y == yaw and h[2] == half[2] and h[1 - along] == half[1 - along]
+            assert 2 * h[along] <= WALL_PIECE
+            ends += [np.asarray(c) - h[along] * axis, np.asarray(c) + h[along] * axis]
+        np.testing.assert_allclose(ends[0], np.asarray(centre) - half[along] * axis, atol=1e-12)
+        np.testing.assert_allclose(ends[-1], np.asarray(centre) + half[along] * axis, atol=1e-12)
+        for a, b in zip(ends[1:-1:2], ends[2:-1:2], strict=True):  # each piece starts where the last ends
+            np.testing.assert_allclose(a, b, atol=1e-12)
+    assert pieces[-1] == boxes[2]
+
+
+def test_walls_are_pieces_in_static_bodies_of_their_own():
+    """The world body keeps only the floor: no robot is paired with a wall it is not near."""
+    world = make_world(size=(5.0, 3.0), poses=[[1.0, 1.0, 0.0]])
+    m = world.model
+    world_geoms = range(m.body_geomadr[0], m.body_geomadr[0] + m.body_geomnum[0])
+    assert [m.geom_type[g] for g in world_geoms] == [mujoco.mjtGeom.mjGEOM_PLANE]
+    walls = [g for g in range(m.ngeom) if m.geom(g).name.startswith("wall_")]
+    assert len(walls) == 2 * 6 + 2 * 3  # 5.1 m south/north walls in 6 pieces, 3 m west/east in 3
+    for g in walls:
+        body = m.geom_bodyid[g]
+        assert m.body_geomnum[body] == 1 and m.body_weldid[body] == 0 and m.body_jntnum[body] == 0
+        assert 2 * m.geom_size[g, 0] <= WALL_PIECE
