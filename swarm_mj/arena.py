@@ -206,8 +206,8 @@ def wall_pieces(
 
     MuJoCo's broad and narrow phases bound a geom by its bounding sphere: a 6-m wall's reaches
     3 m into the arena, so every robot within it went through a convex-convex test against the
-    wall every step (the world body holds them all), 80 % of ``mj_collision`` at 1000 robots on
-    the fast level. A piece in a static body of its own is paired only with what comes within
+    wall every step (the world body holds them all): 70 % of ``mj_collision`` at 1000 robots
+    on the fast level. A piece in a static body of its own is paired only with what comes within
     half a metre of it. Contacts are those of the whole wall except at the seams, where a robot
     touching two pieces gets a contact from each.
     """

@@ -89,4 +89,4 @@ def test_walls_are_pieces_in_static_bodies_of_their_own():
     for g in walls:
         body = m.geom_bodyid[g]
         assert m.body_geomnum[body] == 1 and m.body_weldid[body] == 0 and m.body_jntnum[body] == 0
-        assert 2 * m.geom_size[g, 0] <= WALL_PIECE
+        assert 2 * m.geom_size[g, :2].max() <= WALL_PIECE  # along x (south, north) or y (west, east)

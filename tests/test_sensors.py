@@ -58,16 +58,16 @@ def test_proximity_matches_mujoco_rays_in_a_crowd(robot):
     theirs = _mujoco_rays(world, g)
     assert (ours < g.rtype.proximity_range).sum() > 20, "the crowd should see plenty"
     # A sensor pressed into another body (contact penetration) reads 0 here; MuJoCo's ray starts
-    # inside that body and sees through it. Those are compared separately. Within 1 mm of
-    # touching (a fraction of a contact's depth in this crowd) the bodies' small tilts decide
-    # which side of the surface the sensor is on, so those are left out of the comparison too.
+    # inside that body and sees through it: those are only counted. Within 1 mm of touching (a
+    # fraction of a contact's depth in this crowd) the bodies' small tilts decide which side of
+    # the surface the sensor is on, so those are left out of the comparison too.
     pressed = ours == 0.0
     assert pressed.sum() < 0.1 * pressed.size
-    pressed = ours < 1e-3
-    diff = np.abs(ours - theirs)[~pressed]
+    touching = ours < 1e-3
+    diff = np.abs(ours - theirs)[~touching]
     # grazing rays over bodies tilted by the crowd (our casts treat bodies as upright) may differ
     assert (diff > 2e-3).mean() < 0.01, np.sort(diff)[-10:]
-    seen = (theirs < g.rtype.proximity_range)[~pressed]
+    seen = (theirs < g.rtype.proximity_range)[~touching]
     assert seen.sum() > 20
     assert np.median(diff[seen]) < 5e-4
     assert np.percentile(diff[seen], 95) < 2e-3
