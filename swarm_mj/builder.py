@@ -37,6 +37,10 @@ from swarm_mj.sensors import GroupSenses, SensorLayer
 CONTACT_TIMECONST = 0.02
 #: Clearance radius of an object at a source when robots are placed, m.
 OBJECT_PLACEMENT_RADIUS = 0.06
+#: Convergence tolerance of MuJoCo's convex collision (CCD); its default, 1e-6, gave two upright
+#: s-bot chassis touching side by side a 67-mm penetration along a wrong normal, which tipped
+#: one over (tests/test_contacts.py keeps the case).
+CCD_TOLERANCE = 1e-7
 
 
 @dataclass
@@ -64,6 +68,7 @@ def build(config: Config, seed: int) -> Assembly:
     # no body has more than a few colliding geoms: the mid-phase's bounding-volume trees cost more
     # than they prune (5 % of a full-fidelity step; the same contacts, bit for bit)
     spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_MIDPHASE
+    spec.option.ccd_tolerance = CCD_TOLERANCE
     obj_names, obj_kinds, obj_home = _attach_objects(spec, layout)
     start_poses, names = _attach_robots(spec, config, layout, obj_home, seed)
     try:

@@ -90,3 +90,33 @@ def test_walls_are_pieces_in_static_bodies_of_their_own():
         body = m.geom_bodyid[g]
         assert m.body_geomnum[body] == 1 and m.body_weldid[body] == 0 and m.body_jntnum[body] == 0
         assert 2 * m.geom_size[g, :2].max() <= WALL_PIECE  # along x (south, north) or y (west, east)
+
+
+def test_touching_cylinders_get_no_deep_contact():
+    """Two s-bot chassis upright and touching side by side, as they stood when one tipped over
+    in a Brutschy run (seed 3, t = 1453.08 s, full fidelity): at MuJoCo's default CCD tolerance
+    (1e-6) the pair got a 67-mm penetration along a wrong normal; at the world's, none."""
+    world = make_world(robot="sbot")
+    m = world.model
+    chassis = m.geom_size[m.geom("sbot_000/chassis").id][:2]
+    poses = [  # geom centres and orientations, as the run had them
+        ([1.3189423702550178, 0.510751824744967, 0.05492775050646396],
+         [0.2284815396692703, -1.2036196777294234e-05, -7.021216868394713e-07, 0.9735482452785774]),
+        ([1.4232227512184739, 0.4599382824169581, 0.054927657134274346],
+         [0.2770827300001028, 1.1769639730933423e-05, 3.5780008573854783e-06, 0.9608460649783416]),
+    ]  # fmt: skip
+
+    def depths(tolerance: float) -> list[float]:
+        spec = mujoco.MjSpec()
+        spec.option.ccd_tolerance = tolerance
+        for pos, quat in poses:
+            body = spec.worldbody.add_body(pos=pos, quat=quat)
+            body.add_freejoint()
+            body.add_geom(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[*chassis, 0.0])
+        model = spec.compile()
+        data = mujoco.MjData(model)
+        mujoco.mj_forward(model, data)
+        return [data.contact.dist[k] for k in range(data.ncon)]
+
+    assert min(depths(m.opt.ccd_tolerance)) > -1e-4  # touching: at most a hair's depth
+    assert min(depths(1e-6)) < -0.05  # the case still shows MuJoCo's failure at its default
