@@ -46,15 +46,12 @@ def _window(text: str) -> tuple[float, float]:
 
 
 def _seeds(text: str) -> list[int]:
-    """``4-6`` or ``3,7,11``: the seeds of a sweep, each >= 0, none twice."""
+    """``4-6`` or ``3,7,11``: the seeds of a sweep (``load_sweep`` checks them)."""
     first, dash, last = text.partition("-")
     try:
-        seeds = list(range(int(first), int(last) + 1)) if dash else [int(v) for v in text.split(",")]
+        return list(range(int(first), int(last) + 1)) if dash else [int(v) for v in text.split(",")]
     except ValueError:
         raise argparse.ArgumentTypeError(f"--seeds {text!r}: expected A-B (e.g. 4-6) or A,B,... (e.g. 3,7)") from None
-    if not seeds or min(seeds) < 0 or len(set(seeds)) != len(seeds):
-        raise argparse.ArgumentTypeError(f"--seeds {text!r}: need a non-empty range or list of distinct seeds >= 0")
-    return seeds
 
 
 def _positive(text: str) -> float:
@@ -283,7 +280,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         return EXIT_USAGE
     try:
         load_plugins(args.plugins)
-        sweep = load_sweep(args.sweep, args.seeds or args.repetitions, args.grid, args.plugins, args.case)
+        seeds = args.repetitions if args.seeds is None else args.seeds
+        sweep = load_sweep(args.sweep, seeds, args.grid, args.plugins, args.case)
         security = tls_security(args.tls_ca_file, args.tls_cert, args.tls_key)
         table = run_sweep(sweep, args.out, args.workers, args.scheduler, args.resume, args.quiet, security)
     except (ConfigError, PluginError, OutputBusy) as exc:

@@ -163,10 +163,17 @@ def load_sweep(
         if reps < 1:
             raise SweepError(f"sweep {path}: repetitions = {reps} must be >= 1")
         seeds = list(range(1, reps + 1))
-    elif isinstance(reps, list) and reps and all(isinstance(s, int) and s >= 0 for s in reps):
+    elif (
+        isinstance(reps, list)
+        and reps
+        and all(isinstance(s, int) and s >= 0 for s in reps)
+        and len(set(reps)) == len(reps)
+    ):
         seeds = list(reps)
     else:
-        raise SweepError(f"sweep {path}: repetitions = {reps!r} must be a count >= 1 or a non-empty list of seeds")
+        raise SweepError(
+            f"sweep {path}: repetitions = {reps!r} must be a count >= 1 or a non-empty list of distinct seeds >= 0"
+        )
     grid = data.get("grid", {})
     if not isinstance(grid, dict):
         raise SweepError(f"sweep {path}: [grid] must be a table of dotted keys -> lists")
