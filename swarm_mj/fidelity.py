@@ -148,12 +148,6 @@ def _servo_targets(ctrl, actuators, left, right, yaw, b, period):
         ctrl[actuators[i, 2]] = w
 
 
-def _vertical(geom: mujoco.MjsGeom) -> bool:
-    """Whether a spec geom's axis is the body's z (its orientation given as a quaternion)."""
-    q = np.asarray(geom.quat, float)
-    return geom.alt.type == mujoco.mjtOrientation.mjORIENTATION_QUAT and np.allclose(np.abs(q), [1, 0, 0, 0])
-
-
 class Fast(Level):
     name = "fast"
     #: planar bodies touch only each other and the walls; at 20 ms (the contact time constant one
@@ -176,14 +170,6 @@ class Fast(Level):
         for geom in list(body.geoms):
             if geom.conaffinity & 1 and not geom.contype & 2:
                 spec.delete(geom)
-            elif geom.type == mujoco.mjtGeom.mjGEOM_CYLINDER and _vertical(geom):
-                # a vertical cylinder becomes the capsule of the same size (radius, half-length):
-                # its straight part is the cylinder, so against the walls' boxes and other upright
-                # robots (the only contacts a planar body makes at the same heights) it touches where
-                # the cylinder does, found by MuJoCo's analytic capsule tests instead of the
-                # convex-convex (CCD) one; the caps, above and below, touch nothing but the floor,
-                # which the hull never collides with
-                geom.type = mujoco.mjtGeom.mjGEOM_CAPSULE
         kv_lin = rtype.mass / FAST_SERVO_TAU
         kv_yaw = rtype.yaw_inertia / FAST_SERVO_TAU
         # joint transmissions: a site transmission in the body frame would cost a site Jacobian

@@ -8,8 +8,6 @@ import pytest
 from conftest import drive, make_world
 
 from swarm_mj.arena import WALL_PIECE, wall_pieces
-from swarm_mj.fidelity import LEVELS
-from swarm_mj.robots import robot_spec
 
 
 @pytest.mark.parametrize("y", [1.0, 0.5], ids=["at a seam", "mid-piece"])
@@ -122,34 +120,3 @@ def test_touching_cylinders_get_no_deep_contact():
 
     assert min(depths(m.opt.ccd_tolerance)) > -1e-4  # touching: at most a hair's depth
     assert min(depths(1e-6)) < -0.05  # the case still shows MuJoCo's failure at its default
-
-
-@pytest.mark.parametrize("robot", ["sbot", "footbot"])
-def test_fast_hull_touches_where_the_cylinder_does(robot):
-    """The fast level's hull is the full level's chassis cylinder as a capsule of the same radius
-    and half-length: at the fast level's heights (upright, on the same floor) its distance to
-    another robot and to a wall is the cylinder's, to 1e-6 m, at any yaw; its caps reach only
-    above and below the cylinder."""
-    cylinder = robot_spec(robot, LEVELS["full"]).geom("chassis")
-    assert cylinder.type == mujoco.mjtGeom.mjGEOM_CYLINDER
-    r, half = cylinder.size[:2]
-    bottom, top = cylinder.pos[2] - half, cylinder.pos[2] + half
-    gap = 0.003
-    rng = np.random.default_rng(0)
-    for yaw_a, yaw_b in rng.uniform(-np.pi, np.pi, (4, 2)):
-        world = make_world(
-            robot=robot, fidelity="fast", size=(2.0, 2.0),
-            poses=[[0.8, 1.0, yaw_a], [0.8 + 2 * r + gap, 1.0, yaw_b], [2.0 - r - gap, 0.3, yaw_a]],
-        )  # fmt: skip
-        m, d = world.model, world.data
-        mujoco.mj_kinematics(m, d)
-        chassis = [m.geom(f"{robot}_{k:03d}/chassis").id for k in range(3)]
-        assert all(m.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE for g in chassis)
-        np.testing.assert_allclose(m.geom_size[chassis[0], :2], [r, half])
-        fromto = np.zeros(6)
-        between = mujoco.mj_geomDistance(m, d, chassis[0], chassis[1], 0.1, fromto)
-        assert between == pytest.approx(gap, abs=1e-6)
-        assert abs(fromto[2] - fromto[5]) < 1e-9 and bottom <= fromto[2] <= top  # on the cylinder's side
-        east = [g for g in range(m.ngeom) if m.geom(g).name.startswith("wall_east")]
-        to_wall = min(mujoco.mj_geomDistance(m, d, chassis[2], g, 0.1, fromto) for g in east)
-        assert to_wall == pytest.approx(gap, abs=1e-6)
