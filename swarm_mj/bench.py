@@ -41,12 +41,17 @@ import numpy as np
 from swarm_mj.config import Config, load_config
 from swarm_mj.fidelity import LEVELS, Drive
 
+#: Real-time factors each case should reach (the speed issue's targets, round two; the fast
+#: cases should also reach 65 % of their physics floor, the ``of fl.`` column).
 TARGETS = {
-    ("brutschy-18", "full"): 60,
-    ("brutschy-18", "fast"): 300,
-    ("pini-20", "full"): 40,
-    ("pini-20", "fast"): 200,
-    ("scale-1000", "fast"): 2,
+    ("brutschy-18", "full"): 120,
+    ("brutschy-18", "fast"): 800,
+    ("pini-20", "full"): 120,
+    ("pini-20", "fast"): 600,
+    ("scale-100", "full"): 30,
+    ("scale-100", "fast"): 150,
+    ("scale-1000", "full"): 3,
+    ("scale-1000", "fast"): 15,
 }
 #: Warm-up before the timed stretch (caches, first contacts), simulated s.
 WARM_UP = 10.0
