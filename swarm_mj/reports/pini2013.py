@@ -241,7 +241,7 @@ def _sigma_label(sigma: float) -> str:
 
 def _runs_note(t: pd.DataFrame) -> str:
     """What the rows are: conditions, seeds, duration, fidelity."""
-    seeds = t.groupby(["case", "N", "sigma", "arena", "D", "fidelity"]).seed.nunique()
+    seeds = t.groupby(["case", "N", "sigma", "arena", "D", "fidelity", "duration_h"]).seed.nunique()
     hours = sorted(t.duration_h.unique())
     return (
         f"{len(t)} runs: {len(seeds)} conditions x {seeds.min()}-{seeds.max()} seeds, "
