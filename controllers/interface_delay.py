@@ -62,6 +62,9 @@ MODES = tuple(sorted(MODE_CODE, key=MODE_CODE.get))  # names by code
 #: the ``first_role`` param's values: every robot a storer, every robot a harvester, or half and
 #: half at random
 FIRST_ROLES = ("store", "harvest", "random")
+#: the ``eq4`` param's values: Eq. 4 as printed, or with its two delays swapped (the reading of
+#: Sect. 3.2.2's text and Fig. 3b; see ``switch_probability``)
+EQ4_READINGS = ("printed", "swapped")
 
 LED_ORDER = ("harvester", "harvester_carrying", "storer", "storer_carrying", "switching")
 LED = {
@@ -132,6 +135,7 @@ class Params(NamedTuple):
     settle_time: float
     object_reach: float
     fold_switch_wait: bool
+    eq4_swapped: bool
 
 
 class Outputs(NamedTuple):
@@ -145,7 +149,7 @@ class Outputs(NamedTuple):
 
 @numba.vectorize(["float64(float64, float64, float64, float64, float64, float64)"], cache=True)
 def _switch_probability(d, d_own, d_other, m, k, gamma):
-    r = d_own * max(d_own, d_other) / d_other  # Eqs. 4-5
+    r = d_own * max(d_own, d_other) / d_other  # Eqs. 4-5 (the swapped reading: the caller swaps)
     theta = (d / r - m) / k  # Eq. 3
     # Eq. 2: gamma / (1 + e^-theta), without overflow for small k
     if theta >= 0:
@@ -154,7 +158,9 @@ def _switch_probability(d, d_own, d_other, m, k, gamma):
     return gamma * e / (1.0 + e)
 
 
-def switch_probability(d, d_own, d_other, m: float, k: float, gamma: float) -> np.ndarray:
+def switch_probability(
+    d, d_own, d_other, m: float, k: float, gamma: float, eq4: str = "printed"
+) -> np.ndarray:
     """Brutschy 2012, Eqs. 2-5: probability of switching from subtask i to j in one control cycle.
 
     Args:
@@ -162,10 +168,20 @@ def switch_probability(d, d_own, d_other, m: float, k: float, gamma: float) -> n
         d_own: the robot's average interface delay in its own subtask, d^_ij, s.
         d_other: its average interface delay in the other subtask, d^_ji, s.
         m: shift of the sigmoid; k: its steepness; gamma: the largest probability per cycle.
+        eq4: "printed", r = d^_ij max(d^_ij, d^_ji) / d^_ji (Eq. 4 as printed), or "swapped",
+            r = d^_ji max(d^_ji, d^_ij) / d^_ij. As printed, the robot whose own average delay is
+            the higher gets the larger r and so switches *later*, which contradicts the text
+            below Eq. 5 and Fig. 3b ("the robots are more likely to switch"); with the two
+            delays swapped it gets r = d^_ji and switches earlier, and the group with the lower
+            delay gets r = d^_ji^2 / d^_ij, "a low, although non-zero, probability".
 
     Returns:
-        p_ij = gamma / (1 + exp(-theta)), theta = (d / r - m) / k, r = d^_ij max(d^_ij, d^_ji) / d^_ji.
+        p_ij = gamma / (1 + exp(-theta)), theta = (d / r - m) / k.
     """
+    if eq4 not in EQ4_READINGS:
+        raise ValueError(f"eq4 = {eq4!r}: allowed {', '.join(EQ4_READINGS)}")
+    if eq4 == "swapped":
+        d_own, d_other = d_other, d_own
     return _switch_probability(d, d_own, d_other, float(m), float(k), float(gamma))
 
 
@@ -196,6 +212,8 @@ class InterfaceDelay(Controller):
         fold_switch_wait: whether a wait that ends in a switch updates d^ of the subtask left as a
             completed subtask's wait does (default false: the paper updates d^ "whenever a robot
             completes a subtask", Sect. 3.2.2, and a switch completes none; see ``_transitions``).
+        eq4: "printed" (default) or "swapped": how r of Eq. 4 reads the two average delays (see
+            ``switch_probability``).
         transfer_reach: centre distance at which a storer takes a harvester's object, m.
         delay_init: (low, high] of the uniform start values of the average delays, s.
         settle_time: s a harvester drives on into the interface before it stops to wait.
@@ -213,6 +231,7 @@ class InterfaceDelay(Controller):
         "first_role": "store",
         "n_store": None,
         "fold_switch_wait": False,
+        "eq4": "printed",
         "transfer_reach": 0.14,
         "delay_init": [0.0, 10.0],
         "settle_time": 1.0,
@@ -241,6 +260,8 @@ class InterfaceDelay(Controller):
             )
         if not isinstance(full["fold_switch_wait"], bool):
             raise ValueError(f"controller param fold_switch_wait = {full['fold_switch_wait']!r}: allowed true, false")
+        if full["eq4"] not in EQ4_READINGS:
+            raise ValueError(f"controller param eq4 = {full['eq4']!r}: allowed {', '.join(EQ4_READINGS)}")
         return full
 
     def __init__(self, n, robot, params, rng):
@@ -329,6 +350,7 @@ class InterfaceDelay(Controller):
             float(p["settle_time"]),
             float(p["object_reach"]),
             bool(p["fold_switch_wait"]),
+            p["eq4"] == "swapped",
         )
         _step(sense, self.memory, params, out)
         left, right, grip, release = out
@@ -434,7 +456,8 @@ def _transitions(r, all_black, source, nest, held, u, params):
         switch = True
     elif waiting and params.mode == MODE_METHOD:
         t = r.role
-        switch = u < _switch_probability(r.wait, r.d_hat[t], r.d_hat[1 - t], params.m, params.k, params.gamma)
+        own, other = (1 - t, t) if params.eq4_swapped else (t, 1 - t)
+        switch = u < _switch_probability(r.wait, r.d_hat[own], r.d_hat[other], params.m, params.k, params.gamma)
     if switch:
         # The paper updates d^ "whenever a robot completes a subtask" (Sect. 3.2.2); a wait that
         # ends in a switch completes none (the harvester keeps its object, the storer got none)

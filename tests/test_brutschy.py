@@ -43,6 +43,21 @@ def test_switch_probability_hand_computed():
     assert p[0] == pytest.approx(0.01 / (1 + np.exp(8))) and p[1] == pytest.approx(0.01)
 
 
+def test_switch_probability_eq4_swapped_hand_computed():
+    # swapped: r = d^_ji max(d^_ji, d^_ij) / d^_ij
+    # own 5 s < other 10 s: r = 10 * 10 / 5 = 20 s; theta = 40 / 20 - 8 = -6 (printed: r = 5, theta = 0)
+    assert switch_probability(40.0, 5.0, 10.0, 8, 1, 0.01, eq4="swapped") == pytest.approx(0.01 / (1 + np.exp(6)))
+    # own 10 s > other 5 s: r = 5 s, theta = 0 -> gamma / 2 (printed: r = 20, theta = -6)
+    assert switch_probability(40.0, 10.0, 5.0, 8, 1, 0.01, eq4="swapped") == pytest.approx(0.005)
+    # the robot with the higher own delay switches earlier (Sect. 3.2.2's text, Fig. 3b)
+    higher, lower = (switch_probability(40.0, a, b, 8, 1, 0.01, eq4="swapped") for a, b in ((10.0, 5.0), (5.0, 10.0)))
+    assert higher > lower
+    # equal delays: both readings agree
+    assert switch_probability(40.0, 7.0, 7.0, 8, 1, 0.01, eq4="swapped") == switch_probability(40.0, 7.0, 7.0, 8, 1, 0.01)
+    with pytest.raises(ValueError, match="eq4 = 'both': allowed printed, swapped"):
+        switch_probability(40.0, 7.0, 7.0, 8, 1, 0.01, eq4="both")
+
+
 def _waiting_obs(n: int, t: float, dt: float) -> Observation:
     rt = robot_type("sbot")
     k = 16
@@ -76,6 +91,32 @@ def test_controller_switching_follows_eq_1():
         sd = np.sqrt(expected * (1 - expected) / n)
         assert abs(measured - expected) < 4 * sd + 1e-3, (cycles, measured, expected)
     assert 0.2 < np.mean(switched_at > 0) < 0.95  # the test exercises the S-curve
+
+
+@pytest.mark.parametrize("eq4", ["printed", "swapped"])
+def test_controller_switching_follows_eq_1_with_unequal_delays(eq4):
+    """Storers with d^_s = 4 s and d^_h = 2 s, waiting: the share switched after q cycles
+    matches Eq. 1 under the chosen reading of Eq. 4 (and not under the other one)."""
+    n, dt = 20000, 0.2
+    params = {"m": 8, "k": 1, "delay_init": [0.0, 1.0], "eq4": eq4}
+    ctrl = InterfaceDelay(n, robot_type("sbot"), params, np.random.default_rng(12))
+    ctrl.d_hat[:, HARVEST], ctrl.d_hat[:, STORE] = 2.0, 4.0
+    ctrl.state[:] = WAIT_S
+    switched_at = np.full(n, -1)
+    for q in range(1, 301):  # 60 s
+        ctrl.step(_waiting_obs(n, q * dt, dt))
+        newly = (switched_at < 0) & (ctrl.state == STATES.index("switching"))
+        switched_at[newly] = q
+    other = "printed" if eq4 == "swapped" else "swapped"
+    for cycles in (150, 300):
+        measured = np.mean((switched_at > 0) & (switched_at <= cycles))
+        expected, wrong = (
+            1.0 - np.prod(1.0 - switch_probability(np.arange(1, cycles + 1) * dt, 4.0, 2.0, 8, 1, 0.01, eq4=e))
+            for e in (eq4, other)
+        )
+        sd = np.sqrt(expected * (1 - expected) / n)
+        assert abs(measured - expected) < 4 * sd + 1e-3, (cycles, measured, expected)
+        assert abs(measured - wrong) > 0.05, (cycles, measured, wrong)
 
 
 class Draws:
@@ -184,6 +225,7 @@ def test_first_role():
         ({"first_role": "harvest", "n_store": 2}, "n_store = 2 with first_role = 'harvest'"),
         ({"first_role": "random", "n_store": 0}, "n_store = 0 with first_role = 'random'"),
         ({"fold_switch_wait": "yes"}, "fold_switch_wait = 'yes': allowed true, false"),
+        ({"eq4": "text"}, "eq4 = 'text': allowed printed, swapped"),
     ],
 )
 def test_bad_first_role_and_fold_params_fail_naming_the_key(params, message):
