@@ -53,7 +53,8 @@ def test_switch_probability_eq4_swapped_hand_computed():
     higher, lower = (switch_probability(40.0, a, b, 8, 1, 0.01, eq4="swapped") for a, b in ((10.0, 5.0), (5.0, 10.0)))
     assert higher > lower
     # equal delays: both readings agree
-    assert switch_probability(40.0, 7.0, 7.0, 8, 1, 0.01, eq4="swapped") == switch_probability(40.0, 7.0, 7.0, 8, 1, 0.01)
+    equal = switch_probability(40.0, 7.0, 7.0, 8, 1, 0.01)
+    assert switch_probability(40.0, 7.0, 7.0, 8, 1, 0.01, eq4="swapped") == equal
     with pytest.raises(ValueError, match="eq4 = 'both': allowed printed, swapped"):
         switch_probability(40.0, 7.0, 7.0, 8, 1, 0.01, eq4="both")
 
