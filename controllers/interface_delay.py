@@ -158,9 +158,7 @@ def _switch_probability(d, d_own, d_other, m, k, gamma):
     return gamma * e / (1.0 + e)
 
 
-def switch_probability(
-    d, d_own, d_other, m: float, k: float, gamma: float, eq4: str = "printed"
-) -> np.ndarray:
+def switch_probability(d, d_own, d_other, m: float, k: float, gamma: float, eq4: str = "printed") -> np.ndarray:
     """Brutschy 2012, Eqs. 2-5: probability of switching from subtask i to j in one control cycle.
 
     Args:
