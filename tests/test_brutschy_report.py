@@ -186,6 +186,80 @@ def test_first_role_section_names_the_closest_reading_and_keeps_the_default():
     assert status["first_role"][6].startswith("`harvest` (all harvesters) is clearly closer to the paper on both")
 
 
+def _readings_tables(f11: dict, f13: dict) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Runs and series of the method-readings comparison by hand, 3 seeds each: per reading
+    (eq4, fold), Fig. 11 runs per m (P, constant R, one switch every ``every`` min) and Fig. 13
+    runs (P, R before and after the move at 1800 s)."""
+    rows, frames = [], []
+    t = np.arange(0.0, 3600.0 + 1e-9, 5.0)
+    cases = [("fig11", r, m, v) for r, by_m in f11.items() for m, v in by_m.items()]
+    cases += [("fig13", r, 8.0, v) for r, v in f13.items()]
+    for fig, (eq4, fold), m, (p, r_pre, r_post, every) in cases:
+        default = (eq4, fold) == ("printed", False)
+        sweep = fig if default else {"fig11": "fig11_readings", "fig13": "fig13_eq4"}[fig]
+        for seed in (1, 2, 3):
+            rid = f"{eq4}-{fold}-{m:g}-s{seed}"
+            rows.append(
+                {
+                    "sweep": sweep,
+                    "run_id": rid,
+                    "overrides": json.dumps({"eq4": eq4, "fold": fold, "m": m}),
+                    "m": m,
+                    "first_role": "store",
+                    "eq4": eq4,
+                    "fold_switch_wait": fold,
+                    "seed": seed,
+                    "objects_collected": p,
+                    "mae": 0.1,
+                    "mae_before": 0.1,
+                    "mae_after": 0.1,
+                    "switches_total": 5.0,
+                    "duration_min": 60.0,
+                    "fidelity": "fast",
+                    "interface_move_time": 1800.0 if fig == "fig13" else np.nan,
+                }
+            )
+            frames.append(
+                pd.DataFrame(
+                    {
+                        "sweep": sweep,
+                        "run_id": rid,
+                        "t": t,
+                        "objects_collected": p * t / 3600.0,
+                        "allocation_ratio": np.where(t < 1800, r_pre, r_post),
+                        "switches": np.floor(t / (60.0 * every)) if every else 0.0,
+                    }
+                )
+            )
+    return pd.DataFrame(rows), pd.concat(frames)
+
+
+def test_readings_section_counts_each_readings_checks():
+    # P_max18 400, R_opt 0.6. The default meets Fig. 11 (m = 8 at the paper's 0.95 and MAE 0.067,
+    # m = 50 and m = 0 below it, m = 0 switching more) but not Fig. 13; the swapped reading meets
+    # both, except m = 0's switches.
+    good11 = {0.0: (324.0, 0.709, 0.709, 1), 8.0: (380.0, 0.667, 0.667, 0), 50.0: (272.0, 0.822, 0.822, 0)}
+    f11 = {("printed", False): good11, ("swapped", False): {**good11, 0.0: (324.0, 0.709, 0.709, 0)}}
+    f13 = {("printed", False): (300.0, 0.5, 0.5, 0), ("swapped", False): (372.0, 0.5, 0.67, 0)}
+    t, series = _readings_tables(f11, f13)
+    lines, status = b12._section_readings(t, series, 0.6, 400.0)
+    text = "\n".join(lines)
+    assert "| Eq. 4 as printed (default) | 0.81 / 0.95 / 0.68 | 0.109 / 0.067 / 0.222 | 2 / 0 / 0 | 10 of 10 |" in text
+    assert "| 0.50 → 0.50 | 0% of 3 | 0.75/0.75/0.75 | 0 of 2 |" in text
+    assert "| Eq. 4 swapped | 0.81 / 0.95 / 0.68 | 0.109 / 0.067 / 0.222 | 0 / 0 / 0 | 9 of 10 |" in text
+    assert "| 0.50 → 0.67 | 100% of 3 | 0.93/0.93/0.93 | 2 of 2 |" in text
+    verdict = status["readings"][6]
+    assert verdict.startswith("Eq. 4 swapped holds the most of the two figures' checks")
+    assert "the default stays Eq. 4 as printed" in verdict and status["readings"][4] == "–"
+    # the default ahead: it stays, and a reading run on one figure only is not counted
+    f13[("swapped", False)] = f13[("printed", False)]
+    f13[("printed", True)] = (372.0, 0.5, 0.67, 0)
+    t, series = _readings_tables(f11, f13)
+    _, status = b12._section_readings(t, series, 0.6, 400.0)
+    assert status["readings"][6].startswith("no reading holds more of the two figures' checks than the default")
+    assert "as printed, fold: Fig. 11 not run, Fig. 13 2 of 2" in status["readings"][6]
+
+
 def _fig10_cells(mae_best_m: float = 10.0, k_effect: float = 0.0) -> pd.DataFrame:
     """Fig. 10 cell medians by hand: the MAE and P best at ``mae_best_m``, S_tot 400 at m = 0 and
     10 elsewhere, ``k_effect`` added per unit of k to the MAE."""

@@ -6,7 +6,7 @@
 sweeps, recognised by the ``name`` in their sweep.json) into the study's compressed result
 tables, ``results/runs.csv.gz`` (one row per run: its sweep, condition, seed and final metrics)
 and ``results/series.csv.gz`` (P, R and the cumulative switches at every sample of the runs of
-the fig11, fig11_first, fig13, fig13_fold, fig13_first and real_robots
+the fig11, fig11_first, fig11_readings, fig13, fig13_fold, fig13_first, fig13_eq4 and real_robots
 sweeps); it then writes REPORT.md from those tables alone, so
 the committed tables regenerate it (``swarm-mj report runs/brutschy2012``, no ``--from``).
 An output replaces the committed rows of its sweep that it ran again (the same condition and
@@ -54,7 +54,16 @@ PAPER = {
 }
 ARENA_RATIO = {"symmetric": 0.5, "asymmetric": 0.67}
 #: the sweeps whose per-sample series the report needs (the curves and S_2min)
-SERIES_SWEEPS = ("fig11", "fig11_first", "fig13", "fig13_fold", "fig13_first", "real_robots")
+SERIES_SWEEPS = (
+    "fig11",
+    "fig11_first",
+    "fig11_readings",
+    "fig13",
+    "fig13_fold",
+    "fig13_first",
+    "fig13_eq4",
+    "real_robots",
+)
 SERIES_COLUMNS = ["sweep", "run_id", "t", "objects_collected", "allocation_ratio", "switches"]
 METRICS = [
     "objects_collected",
@@ -81,6 +90,7 @@ RUN_COLUMNS = [
     "switch_cost",
     "first_role",
     "fold_switch_wait",
+    "eq4",
     "start_zone",
     "objects",
     "r_opt",
@@ -135,6 +145,7 @@ def _condition(study: Path, sweep: dict, row: pd.Series) -> dict:
         "switch_cost": float(p["switch_cost"]),
         "first_role": p["first_role"],
         "fold_switch_wait": bool(p["fold_switch_wait"]),
+        "eq4": p["eq4"],
         "start_zone": s.start_zone or "",
         "objects": sc["objects"],
         "r_opt": float(sc["r_opt"]),
@@ -201,6 +212,8 @@ def load_tables(results: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
     runs_path, series_path = results / "runs.csv.gz", results / "series.csv.gz"
     runs = pd.read_csv(runs_path) if runs_path.exists() else pd.DataFrame(columns=RUN_COLUMNS)
     series = pd.read_csv(series_path) if series_path.exists() else pd.DataFrame(columns=SERIES_COLUMNS)
+    if "eq4" not in runs:  # tables from before the eq4 param: every run read Eq. 4 as printed
+        runs.insert(RUN_COLUMNS.index("eq4"), "eq4", "printed")
     for col in ("case", "first_role", "start_zone", "error"):
         runs[col] = ["" if pd.isna(v) else str(v) for v in runs[col]]
     return runs, series
@@ -667,6 +680,38 @@ def _section_fig10(t: pd.DataFrame, figures: Path, t1: dict) -> tuple[list[str],
     return lines, status
 
 
+def fig11_checks(stats: dict) -> tuple[dict, dict]:
+    """Fig. 11's criteria from each m's ``p_rel``, ``mae`` and ``s2`` arrays: the medians (P/P_max18,
+    MAE, S_2min) per m, and per m the checks that hold or fail: m = 8, each 25/50/75 % quantile of
+    P/P_max18 and MAE within ± 0.05 of the paper's (6 checks); m = 50, median P/P_max18 lower and
+    median MAE higher than m = 8's; m = 0, median P/P_max18 lower and median S_2min higher."""
+    med = {
+        m: (np.median(v["p_rel"]), np.median(v["mae"]), np.median(v["s2"]) if len(v["s2"]) else np.nan)
+        for m, v in stats.items()
+    }
+    checks = {}
+    if 8 in stats:
+        v, ref = stats[8], PAPER["fig11"][8]
+        checks[8] = []
+        for key in ("p_rel", "mae"):
+            ok = len(v[key]) and np.all(np.isfinite(v[key]))
+            ours = np.quantile(v[key], (0.25, 0.5, 0.75)) if ok else np.full(3, np.nan)
+            checks[8] += [bool(abs(o - p) <= 0.05) for o, p in zip(ours, ref[key], strict=True)]
+        if 50 in stats:
+            checks[50] = [bool(med[50][0] < med[8][0]), bool(med[50][1] > med[8][1])]
+        if 0 in stats:
+            checks[0] = [bool(med[0][0] < med[8][0]), bool(med[0][2] > med[8][2])]
+    return med, checks
+
+
+def fig13_checks(st: dict) -> list[bool]:
+    """Fig. 13's criteria from ``_fig13_stats``: R rose towards 0.67 in >= 80 % of the runs, and
+    the median P/P_max18 within 0.05 of the paper's 0.93."""
+    p_rel = st["p_rel"]
+    med_p = float(np.median(p_rel)) if len(p_rel) and np.all(np.isfinite(p_rel)) else np.nan
+    return [st["share"] >= 0.8, bool(np.isfinite(med_p) and abs(med_p - PAPER["fig13_p_rel"][1]) <= 0.05)]
+
+
 def _section_fig11(
     t: pd.DataFrame, series: pd.DataFrame, figures: Path, r_opt: float, p_max: float | None
 ) -> tuple[list[str], dict]:
@@ -730,17 +775,10 @@ def _section_fig11(
     ]
     status = {}
     note = _runs_note(sub)
-    med = {
-        m: (np.median(v["p_rel"]), np.median(v["mae"]), np.median(v["s2"]) if len(v["s2"]) else np.nan)
-        for m, v in stats.items()
-    }
+    med, checked = fig11_checks(stats)
     if 8 in stats:
         v, ref = stats[8], PAPER["fig11"][8]
-        checks = []
-        for key in ("p_rel", "mae"):
-            ok = len(v[key]) and np.all(np.isfinite(v[key]))
-            ours = np.quantile(v[key], (0.25, 0.5, 0.75)) if ok else np.full(3, np.nan)
-            checks += [bool(abs(o - p) <= 0.05) for o, p in zip(ours, ref[key], strict=True)]
+        checks = checked[8]
         status["fig11_m8"] = (
             "Fig. 11, m = 8",
             f"P/P_max18 {'/'.join(f'{x:.2f}' for x in ref['p_rel'])}, MAE {'/'.join(f'{x:.3f}' for x in ref['mae'])}",
@@ -753,12 +791,10 @@ def _section_fig11(
     for m, label in ((50, "m = 50"), (0, "m = 0")):
         if m not in stats or 8 not in stats:
             continue
-        v, ref = stats[m], PAPER["fig11"][m]
+        v, ref, checks = stats[m], PAPER["fig11"][m], checked[m]
         if m == 50:
-            checks = [med[50][0] < med[8][0], med[50][1] > med[8][1]]
             crit = "median P/P_max18 lower and median MAE higher than m = 8's"
         else:
-            checks = [med[0][0] < med[8][0], med[0][2] > med[8][2]]
             crit = "median P/P_max18 lower and median S_2min higher than m = 8's (the paper's reading of Fig. 11a)"
         gap_ours, gap_paper = med[8][0] - med[m][0], PAPER["fig11"][8]["p_rel"][1] - ref["p_rel"][1]
         gap = f" (gap to m = 8 in median P/P_max18: {gap_ours:.2f}; the paper's: {gap_paper:.2f})"
@@ -963,8 +999,7 @@ def _section_fig13(t: pd.DataFrame, series: pd.DataFrame, figures: Path, p_max: 
     plots.save(fig, figures / "fig13_adaptivity.png")
     lines += ["Figure `fig13_adaptivity.png`: P/P_max18 and R (median, 1–99 %), S_2min before and after.", ""]
     p_rel = st["p_rel"]
-    med_p = float(np.median(p_rel)) if np.all(np.isfinite(p_rel)) and len(p_rel) else np.nan
-    checks = [st["share"] >= 0.8, bool(np.isfinite(med_p) and abs(med_p - 0.93) <= 0.05)]
+    checks = fig13_checks(st)
     status = {
         "fig13": (
             "Fig. 13: adaptivity",
@@ -1284,6 +1319,141 @@ def _section_first_role(
     return lines, status
 
 
+#: the method's readings the paper leaves open: (eq4, fold_switch_wait) -> name; the default first
+READINGS = {
+    ("printed", False): "Eq. 4 as printed (default)",
+    ("printed", True): "as printed, fold",
+    ("swapped", False): "Eq. 4 swapped",
+    ("swapped", True): "swapped, fold",
+}
+#: the sweep of each figure's runs with a reading: the default's own, then the readings' sweeps
+READING_SWEEPS = {"fig11": ("fig11", "fig11_readings"), "fig13": ("fig13", "fig13_fold", "fig13_eq4")}
+
+
+def _reading_runs(t: pd.DataFrame, fig: str, reading: tuple[str, bool]) -> pd.DataFrame:
+    """The runs of one figure with one reading of the method (every robot first a storer)."""
+    eq4, fold = reading
+    sweeps = READING_SWEEPS[fig][:1] if reading == ("printed", False) else READING_SWEEPS[fig][1:]
+    return t[t.sweep.isin(sweeps) & (t.eq4 == eq4) & (t.fold_switch_wait == fold) & (t.first_role == "store")]
+
+
+def _section_readings(
+    t: pd.DataFrame, series: pd.DataFrame, r_opt: float, p_max: float | None
+) -> tuple[list[str], dict]:
+    """The method's two open readings (Eq. 4's direction, a switch's wait folded into d^) on
+    Fig. 11 (m = 0, 8, 50) and Fig. 13, each against the figures' criteria."""
+    lines = ["## The method's open readings: Eq. 4's direction and a switch's wait, on Figs. 11 and 13", ""]
+    found = {}
+    for reading in READINGS:
+        f11 = _reading_runs(t, "fig11", reading)
+        f13 = _reading_runs(t, "fig13", reading)
+        if len(f11) or len(f13):
+            found[reading] = (f11, f13)
+    if len(found) < 2:
+        return lines + ["(not run: `swarm-mj sweep runs/brutschy2012/fig11_readings.toml`, `fig13_eq4.toml`)", ""], {}
+    lines += [
+        "Two parts of the method the paper leaves open, each a switch of the controller:",
+        "",
+        "- `eq4`: Eq. 4 as printed, r = d^_ij · max(d^_ij, d^_ji) / d^_ji, gives the robot whose own average "
+        "delay is the higher the larger r, so it switches *later*; the text below Eq. 5 and Fig. 3b say those "
+        'robots "switch already at small interface delays". `eq4 = "swapped"` reads Eq. 4 with the two delays '
+        "swapped, r = d^_ji · max(d^_ji, d^_ij) / d^_ij: the robot with the higher own delay gets r = d^_ji "
+        'and switches earlier, the one with the lower gets r = d^_ji² / d^_ij, "a low, although non-zero, '
+        'probability of switching". Equal delays give the same r either way.',
+        "- `fold_switch_wait`: whether a wait that ends in a switch updates d^ of the subtask left (the paper "
+        'updates d^ "whenever a robot completes a subtask"; a switch completes none).',
+        "",
+        "Everything else as in the Fig. 11 and Fig. 13 sections (every robot first a storer; the same seeds). "
+        "Fig. 11's checks: m = 8's six quantiles within ± 0.05 of the paper's, m = 50's and m = 0's orderings "
+        "against m = 8 (two each); Fig. 13's: R rose towards 0.67 in ≥ 80 % of the runs, median P/P_max18 "
+        "within 0.05 of 0.93. P/P_max18 with "
+        + ("our P_max18" if p_max is None else f"our P_max18 = {p_max:.1f}")
+        + f"; MAE against our R_opt = {r_opt:.2f}; medians, with 25/50/75 % where given.",
+        "",
+        "| reading | P/P_max18, m = 0 / 8 / 50 | MAE, m = 0 / 8 / 50 | S_2min median, m = 0 / 8 / 50 | "
+        "Fig. 11 checks held | Fig. 13: R before → end | R rose towards 0.67 | Fig. 13: P/P_max18 | "
+        "Fig. 13 checks held | runs |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    held = {}
+    for reading, (f11, f13) in found.items():
+        stats = {}
+        for m, g in f11.groupby("m"):
+            stats[int(m)] = _fig11_first_stats(g, series, g.sweep.iloc[0], r_opt, p_max)
+        med, checks11 = fig11_checks(stats)
+        c11 = [c for m in (8, 50, 0) for c in checks11.get(m, [])]
+
+        def per_m(i, fmt, med=med):
+            return " / ".join(fmt.format(med[m][i]) if m in med else "–" for m in (0, 8, 50))
+
+        st13 = _fig13_stats(f13, series, f13.sweep.iloc[0], p_max) if len(f13) else None
+        c13 = fig13_checks(st13) if st13 else []
+        held[reading] = (sum(c11), len(c11), sum(c13), len(c13))
+        runs = [f"Fig. 11: {_runs_note(f11)}" if len(f11) else "", f"Fig. 13: {_runs_note(f13)}" if st13 else ""]
+        lines.append(
+            f"| {READINGS[reading]} | {per_m(0, '{:.2f}')} | {per_m(1, '{:.3f}')} | {per_m(2, '{:.0f}')} | "
+            + (f"{sum(c11)} of {len(c11)}" if c11 else "–")
+            + " | "
+            + (
+                f"{_med(st13['pre']):.2f} → {_med(st13['post']):.2f} | {st13['share']:.0%} of {st13['n']} | "
+                f"{q(st13['p_rel'])} | {sum(c13)} of {len(c13)}"
+                if st13
+                else "– | – | – | –"
+            )
+            + f" | {'; '.join(r for r in runs if r)} |"
+        )
+    lines += [
+        "| paper | "
+        + " / ".join(f"{PAPER['fig11'][m]['p_rel'][1]:.2f}" for m in (0, 8, 50))
+        + " | "
+        + " / ".join(f"{PAPER['fig11'][m]['mae'][1]:.3f}" for m in (0, 8, 50))
+        + ' | (box plots) | | 0.5 → 0.67 | ("quickly adapts") | '
+        + "/".join(f"{v:.2f}" for v in PAPER["fig13_p_rel"])
+        + " | | 100 |",
+        "",
+    ]
+    default = ("printed", False)
+
+    def total(r):
+        return held[r][0] + held[r][2]
+
+    complete = [r for r in held if held[r][1] == held[default][1] and held[r][3] == held[default][3]]
+    best = max(complete, key=total) if complete else default
+    each = "; ".join(
+        f"{READINGS[r]}: "
+        + ", ".join(
+            f"{fig} {h[i]} of {h[i + 1]}" if h[i + 1] else f"{fig} not run"
+            for i, fig in ((0, "Fig. 11"), (2, "Fig. 13"))
+        )
+        for r, h in held.items()
+    )
+    if best != default and total(best) > total(default):
+        verdict = (
+            f"{READINGS[best]} holds the most of the two figures' checks ({each}); the default stays Eq. 4 as "
+            "printed in this report until every section (Figs. 9 and 10 among them) is re-run with it"
+        )
+    else:
+        verdict = f"no reading holds more of the two figures' checks than the default ({each}); it stays"
+    lines += [verdict[0].upper() + verdict[1:] + ".", ""]
+    status = {
+        "readings": (
+            "the method's open readings (ours: Eq. 4's direction, a switch's wait)",
+            "Eq. 4 as printed; its text: the group with the higher delay switches earlier; d^ updated when a "
+            "subtask completes",
+            each,
+            "; ".join(
+                f"{READINGS[r]}: " + ", ".join(f"{_plural(len(g), 'runs')}" for g in fg if len(g))
+                for r, fg in found.items()
+            ),
+            "–",
+            "the reading that holds the most of Fig. 11's and Fig. 13's checks (the default stays unless another "
+            "holds more)",
+            verdict,
+        )
+    }
+    return lines, status
+
+
 def _section_real_robots(t: pd.DataFrame, series: pd.DataFrame, figures: Path) -> tuple[list[str], dict]:
     sub = t[t.sweep == "real_robots"]
     lines = ["## Sect. 6: the real-robot set-up, simulated", ""]
@@ -1444,6 +1614,7 @@ STATUS_ORDER = [
     ("fig12", "Fig. 12: swarm size"),
     ("fig13", "Fig. 13: adaptivity"),
     ("first_role", "first role (ours: the paper leaves it open)"),
+    ("readings", "the method's open readings (ours: Eq. 4's direction, a switch's wait)"),
     ("real", "Sect. 6: real-robot set-up"),
     ("fidelity", "fidelity check (ours)"),
 ]
@@ -1510,6 +1681,7 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
         _section_fig12(t, figures),
         _section_fig13(t, series, figures, p_max),
         _section_first_role(t, series, r_opt, p_max),
+        _section_readings(t, series, r_opt, p_max),
         _section_real_robots(t, series, figures),
         _section_fidelity(t),
     ]
