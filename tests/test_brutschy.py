@@ -11,6 +11,7 @@ from swarm_mj.controllers.interface_delay import (
     STATES,
     STORE,
     SWITCHING,
+    TO_INTERFACE_H,
     TO_INTERFACE_S,
     TO_NEST,
     TO_SOURCE,
@@ -278,6 +279,55 @@ def test_report_mae_of_a_hand_made_series(tmp_path):
     assert row[4].strip() == "0.250/0.250/0.250"  # MAE ours (our R_opt), from the series
     assert row[5].strip() == "0.123/0.123/0.123"  # the run's own mae (summary.json)
     assert row[2].strip() == "1.00/1.00/1.00"  # P / P_max18
+
+
+@pytest.mark.parametrize(
+    ("state", "floor", "expect"),
+    [
+        # the light ahead (bearing 0): "towards the light" drives straight on, "away" turns on the spot
+        (TO_INTERFACE_H, 1.0, "ahead"),  # white: on its way, towards the nest's light
+        (TO_INTERFACE_H, 0.75, "turn"),  # light grey: past the interface, back away from the light
+        (WAIT_H, 0.75, "turn"),  # waiting, the interface moved away: back to it
+        (WAIT_H, 1.0, "ahead"),  # pushed out onto white: back in, towards the light
+        (WAIT_H, BLACK_BELOW / 10, "still"),  # in the interface: waits
+        (TO_INTERFACE_S, 0.75, "turn"),  # light grey: on its way, away from the light
+        (TO_INTERFACE_S, 1.0, "ahead"),  # white: past the interface, back towards the light
+    ],
+)
+def test_a_robot_past_the_interface_turns_back(state, floor, expect):
+    n, dt = 1, 0.2
+    ctrl = InterfaceDelay(n, robot_type("sbot"), {"mode": "fixed"}, np.random.default_rng(1))
+    ctrl.state[:] = state
+    ctrl.role[:] = HARVEST if state in (TO_INTERFACE_H, WAIT_H) else STORE
+    ctrl.wait[:] = 5.0  # settled
+    obs = _waiting_obs(n, 10.0, dt)
+    obs.ground[:] = floor
+    obs.holding[:] = state != TO_INTERFACE_S
+    cmd = ctrl.step(obs)
+    left, right = cmd.left[0], cmd.right[0]
+    assert ctrl.state[0] == state
+    if expect == "still":
+        assert left == right == 0.0
+    elif expect == "ahead":
+        assert left > 0 and right > 0 and abs(left - right) < 0.1 * abs(left)
+    else:
+        assert left * right < 0
+
+
+@pytest.mark.slow
+def test_no_harvester_is_stranded_past_a_moved_interface():
+    """Fig. 13's move (at 600 s here): harvesters waiting in the old interface, or on their way
+    to it beyond the new one, find the new one. Before the robots turned back on the store
+    side's floor, 4 of 7 such harvesters stood on the store side 300 s after the move (seed 1)."""
+    config = load_config("runs/brutschy2012/adaptivity.toml", ["run.duration=900", "scenario.interface_move_time=600"])
+    world = World(config)
+    simulate(world, Sampler(world))
+    ctrl = world.groups[0].controller
+    bound = np.isin(ctrl.state, [TO_INTERFACE_H, WAIT_H])
+    x = world.poses()[:, 0]
+    interface = next(z for z in world.layout.zones if z.name == "interface").rect
+    assert bound.sum() >= 4  # harvesters to check
+    assert np.all(x[bound] < interface[2] + 0.1), np.sort(x[bound])
 
 
 def _run(overrides: list[str]) -> tuple[World, pd.DataFrame]:
