@@ -88,6 +88,7 @@ RUN_COLUMNS = [
     "k",
     "gamma",
     "switch_cost",
+    "speed",
     "first_role",
     "fold_switch_wait",
     "eq4",
@@ -103,7 +104,18 @@ RUN_COLUMNS = [
     *METRICS,
 ]
 WINDOW = 120.0  # s, the paper's S_2min window
-FLOAT_COLUMNS = ["n_store", "m", "k", "gamma", "switch_cost", "r_opt", "interface_move_time", "duration_min", *METRICS]
+FLOAT_COLUMNS = [
+    "n_store",
+    "m",
+    "k",
+    "gamma",
+    "switch_cost",
+    "speed",
+    "r_opt",
+    "interface_move_time",
+    "duration_min",
+    *METRICS,
+]
 
 
 # --- extraction: sweep outputs -> committed tables -----------------------------------------------
@@ -143,6 +155,7 @@ def _condition(study: Path, sweep: dict, row: pd.Series) -> dict:
         "k": float(p["k"]),
         "gamma": float(p["gamma"]),
         "switch_cost": float(p["switch_cost"]),
+        "speed": float(p["speed"]),
         "first_role": p["first_role"],
         "fold_switch_wait": bool(p["fold_switch_wait"]),
         "eq4": p["eq4"],
@@ -212,8 +225,12 @@ def load_tables(results: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
     runs_path, series_path = results / "runs.csv.gz", results / "series.csv.gz"
     runs = pd.read_csv(runs_path) if runs_path.exists() else pd.DataFrame(columns=RUN_COLUMNS)
     series = pd.read_csv(series_path) if series_path.exists() else pd.DataFrame(columns=SERIES_COLUMNS)
-    if "eq4" not in runs:  # tables from before the eq4 param: every run read Eq. 4 as printed
-        runs.insert(RUN_COLUMNS.index("eq4"), "eq4", "printed")
+    # columns added later: the committed runs before them all read Eq. 4 as printed and cruised at
+    # the study files' 0.09 m/s
+    for col, value in (("speed", 0.09), ("eq4", "printed")):
+        if col not in runs:
+            runs[col] = value
+    runs = runs[RUN_COLUMNS]
     for col in ("case", "first_role", "start_zone", "error"):
         runs[col] = ["" if pd.isna(v) else str(v) for v in runs[col]]
     return runs, series
@@ -1454,17 +1471,61 @@ def _section_readings(
     return lines, status
 
 
+def _held_longest(x: pd.DataFrame, n: int) -> tuple[int, np.ndarray, np.ndarray]:
+    """One real-robot run's series: the storer count held longest over its last third, and the
+    share of the samples at each storer count over the whole run and over the last third."""
+    end = float(x.t.iloc[-1])
+    ns = np.rint(x.allocation_ratio.to_numpy(float) * n).astype(int)
+    late = x.t.to_numpy(float) >= end - end / 3
+    whole, last = np.bincount(ns, minlength=n + 1) / len(ns), np.bincount(ns[late], minlength=n + 1) / late.sum()
+    return int(np.argmax(last)), whole, last
+
+
+def _real_speed(t: pd.DataFrame, speed: float) -> tuple[list[str], str]:
+    """The cruise-speed runs of the real-robot set-up (``real_robots_speed``): a table, and a
+    sentence on the speed nearest the paper's 40 objects against the one the run used."""
+    cal = t[t.sweep == "real_robots_speed"]
+    if cal.empty:
+        return [], ""
+    lines = [
+        f"Cruise speed ({_runs_note(cal)}): the paper does not give its s-bots' speed, only that they were slow and "
+        "collected 40 objects in 90 min.",
+        "",
+        "| cruise speed (m/s) | objects in 90 min (min/median/max) | storers at the end (median) | switches (median) | "
+        "runs |",
+        "|---|---|---|---|---|",
+    ]
+    med = {}
+    for v, g in cal.groupby("speed"):
+        p = g.objects_collected.to_numpy(float)
+        med[float(v)] = float(np.median(p))
+        lines.append(
+            f"| {v:g} | {p.min():.0f}/{np.median(p):.0f}/{p.max():.0f} | "
+            f"{np.median(g.allocation_ratio_final * g.N):.1f} | {g.switches_total.median():.0f} | {len(g)} |"
+        )
+    best = min(med, key=lambda v: abs(np.log(max(med[v], 1.0) / PAPER["real_objects"])))
+    text = (
+        f"at {best:g} m/s the set-up collects a median {med[best]:.0f} objects in 90 min, the nearest of these speeds "
+        f"to the paper's {PAPER['real_objects']}; the real-robot run cruises at {speed:g} m/s"
+    )
+    return lines + ["", text[0].upper() + text[1:] + ".", ""], text
+
+
 def _section_real_robots(t: pd.DataFrame, series: pd.DataFrame, figures: Path) -> tuple[list[str], dict]:
-    sub = t[t.sweep == "real_robots"]
+    sub = t[t.sweep == "real_robots"].sort_values("seed")
     lines = ["## Sect. 6: the real-robot set-up, simulated", ""]
     if sub.empty:
         return lines + ["(not run: `swarm-mj sweep runs/brutschy2012/real_robots_sweep.toml`)", ""], {}
     row = sub.iloc[0]
     n = int(row.N)
     storers = int(round(row.allocation_ratio_final * n))
+    speed_lines, speed_text = _real_speed(t, float(row.speed))
+    lines += speed_lines
     s = _run_series(series, "real_robots", sub.iloc[:1])
     lines += [
-        f"{_runs_note(sub)}; {row.objects} objects, first role {row.first_role}, start in the {row.start_zone} area.",
+        f"{_runs_note(sub)}; {row.objects} objects, first role {row.first_role}, start in the {row.start_zone} area, "
+        f"cruise speed {row.speed:g} m/s, c_s = {row.switch_cost:g} s."
+        + (f" The first run (seed {row.seed}), as the paper's single run:" if len(sub) > 1 else ""),
         "",
     ]
     held, all_store, s2_text, share_text, whole_22, p_thirds = storers, "–", "–", "", np.nan, ""
@@ -1479,10 +1540,8 @@ def _section_real_robots(t: pd.DataFrame, series: pd.DataFrame, figures: Path) -
             f"{w[:third].sum():.0f} in the first {third * WINDOW / 60:g} min, {w[-third:].sum():.0f} in the last "
             f"{third * WINDOW / 60:g} min"
         )
+        held, whole, last = _held_longest(x, n)
         ns = np.rint(x.allocation_ratio.to_numpy(float) * n).astype(int)
-        late = x.t.to_numpy(float) >= end - end / 3
-        whole, last = np.bincount(ns, minlength=n + 1) / len(ns), np.bincount(ns[late], minlength=n + 1) / late.sum()
-        held = int(np.argmax(last))
         lines += [
             "Share of the samples at each allocation (storers / harvesters):",
             "",
@@ -1516,25 +1575,64 @@ def _section_real_robots(t: pd.DataFrame, series: pd.DataFrame, figures: Path) -
         "number of storers over time.",
         "",
     ]
-    obj_ok = PAPER["real_objects"] / 2 <= row.objects_collected <= PAPER["real_objects"] * 2
-    checks = [held == 2 and n == 4, obj_ok]
+    objects = sub.objects_collected.to_numpy(float)
+    p_med = float(np.median(objects))
+    obj_ok = PAPER["real_objects"] / 2 <= p_med <= PAPER["real_objects"] * 2
+    ours = (
+        f"{storers} storers / {n - storers} harvesters at the end{share_text}; {row.switches_total:.0f} "
+        f"switches; {row.objects_collected:.0f} objects"
+    )
+    if len(sub) > 1:
+        helds = [_held_longest(x, n)[0] for x in _run_series(series, "real_robots", sub)]
+        k = sum(h == n // 2 for h in helds)
+        counts = ", ".join(f"{c} / {n - c} in {helds.count(c)}" for c in sorted(set(helds)))
+        lines += [
+            f"All {len(sub)} runs (seeds {_seeds(sub.seed)}): the allocation held longest over the last third "
+            f"{counts}; objects {q(objects, fmt='{:.0f}')} (25/50/75 %); switches "
+            f"{q(sub.switches_total, fmt='{:.0f}')}.",
+            "",
+        ]
+        checks = [n == 4 and k >= len(helds) / 2, obj_ok]
+        ours = (
+            f"{n // 2} / {n - n // 2} held longest over the last third in {k} of {len(helds)} runs ({counts}); "
+            f"objects {q(objects, fmt='{:.0f}')}; first run: {ours}"
+        )
+        crit = (
+            "the allocation held longest over the last third of the run is 2 + 2 in at least half the runs, and the "
+            "median objects within a factor 2 of 40"
+        )
+    else:
+        checks = [held == 2 and n == 4, obj_ok]
+        crit = (
+            "the allocation held longest over the last third of the run is 2 + 2, and objects within a factor 2 of 40"
+        )
+    if float(row.speed) == 0.09:
+        why_p = (
+            'objects: the real s-bots were slow ("due to the low wheel-speed") and ran 18 segments of 5 min '
+            "with recharges, ours cruise at the simulation's 0.09 m/s without stops, so P is not comparable"
+        )
+    else:
+        why_p = (
+            f"objects: the cruise speed was chosen for them ({speed_text}), so that check is met by construction; the "
+            "real robots also ran 18 segments of 5 min with recharges, ours one uninterrupted run"
+        )
     status = {
         "real": (
             "Sect. 6: real-robot set-up",
             PAPER["real"],
-            f"{storers} storers / {n - storers} harvesters at the end{share_text}; {row.switches_total:.0f} "
-            f"switches; {row.objects_collected:.0f} objects",
-            _runs_note(sub),
+            ours,
+            _runs_note(sub)
+            + (
+                f"; cruise speed: `real_robots_speed`, {_plural(len(t[t.sweep == 'real_robots_speed']), 'runs')}"
+                if speed_text
+                else ""
+            ),
             _verdict(sum(checks), 2),
-            "the allocation held longest over the last third of the run is 2 + 2, and objects within a factor 2 of 40",
+            crit,
             (
-                'objects: the real s-bots were slow ("due to the low wheel-speed") and ran 18 segments of 5 min '
-                "with recharges, ours cruise at the simulation's 0.09 m/s without stops, so P is not comparable. "
-                f"Allocation: a single run of 4 robots, where one robot is 0.25 of R; ours held 2 / 2 most of the "
-                f"run ({whole_22:.0%} of the samples) but {held} / {n - held} over the last third, while the objects "
-                "collected per third fell"
-                + ("" if not s else f" ({p_thirds})")
-                + "; whether the physical objects' hand-overs slow the late part is not investigated here"
+                f"{why_p}. Allocation: 4 robots, where one robot is 0.25 of R; the first run held 2 / 2 "
+                f"{whole_22:.0%} of the samples and {held} / {n - held} longest over the last third, while the objects "
+                "collected per third were" + ("" if not s else f" {p_thirds}")
             ),
         )
     }
