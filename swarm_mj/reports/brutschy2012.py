@@ -1031,22 +1031,23 @@ def _section_fig13(t: pd.DataFrame, series: pd.DataFrame, figures: Path, p_max: 
     before, after = np.median(st["rate"][:, 0]), np.median(st["rate"][:, 1])
     fixed = t[(t.sweep == "table1") & (t.arena == "asymmetric") & (t.n_store == N // 2)]
     per_span = fixed.objects_collected.median() * span / 60 if len(fixed) else np.nan
-    fixed_text = (
-        f"; a fixed allocation at R = 0.5 in the asymmetric arena collects {per_span:.0f} "
-        f"in {span:g} min (Table 1, median P of N_s = {N // 2} scaled), so the drop is more than the allocation's"
-        if len(fixed)
-        else ""
+    work = (
+        f"the median run collects {after:.0f} objects in the {span:g} min after the move against {before:.0f} in the "
+        f"{span:g} min before"
     )
+    if len(fixed):
+        work += (
+            f"; a fixed allocation at R = 0.5 in the asymmetric arena collects {per_span:.0f} in {span:g} min "
+            f"(Table 1, median P of N_s = {N // 2} scaled)"
+        )
     reason = (
-        f"R hardly follows the move (end R {q(st['post'])}), and the move costs work: the median run collects "
-        f"{after:.0f} objects in the {span:g} min after it against {before:.0f} in the {span:g} min before"
-        f"{fixed_text} (why is not investigated here: the interface's floor moves under robots that are on their "
-        "way to it or waiting in it). Likely reason for the allocation: Eqs. 3-5 as "
+        f"R hardly follows the move (end R {q(st['post'])}); {work}. Likely reason for the allocation: Eqs. 3-5 as "
         "printed, which we implement, make the group with the higher average delay *less* ready to switch "
         "(r = d^_ij² / d^_ji grows with the robot's own d^_ij, so θ = (d / r − m) / k falls), whereas the "
         'paper\'s text says r makes those robots "switch already at small interface delays". After the move '
         "the harvesters wait longer, so their d^_h and r grow and they seldom switch (S_2min after the move "
-        "above), and the storers, who find harvesters waiting, seldom wait long enough to switch either"
+        "above), and the storers, who find harvesters waiting, seldom wait long enough to switch either "
+        "(the readings section tries Eq. 4 with its delays swapped)"
     )
     if sf:
         rose = sf["post"] > sf["pre"]
