@@ -329,3 +329,53 @@ def test_fig12_caveats_by_hand(tmp_path):
     t = _fig12_runs({10: [15.0] * 3, 20: [16.0] * 3, 30: [17.0] * 3})
     _, status = b12._section_fig12(t, tmp_path)
     assert status["fig12"][4] == "*not reproduced*" and status["fig12"][7] == ""
+
+
+def _real_tables(runs: list[tuple[int, float, list[int]]], speeds: dict[float, list[float]]):
+    """Real-robot runs by hand: (seed, objects, storers in each third of 90 min), and the
+    cruise-speed runs: speed -> objects per seed."""
+    rows, frames = [], []
+    t = np.arange(0.0, 5400.0 + 1e-9, 6.0)
+    common = {"N": 4, "duration_min": 90.0, "fidelity": "full", "objects": "physical", "first_role": "harvest"}
+    common |= {"start_zone": "harvest", "switch_cost": 30.0, "switches_total": 6.0}
+    for seed, p, thirds in runs:
+        rid = f"p0000-s{seed:04d}"
+        ns = np.select([t < 1800, t < 3600], thirds[:2], thirds[2])
+        rows.append({"sweep": "real_robots", "run_id": rid, "overrides": "{}", "seed": seed, "speed": 0.02} | common)
+        rows[-1] |= {"objects_collected": p, "allocation_ratio_final": thirds[2] / 4}
+        frames.append(
+            pd.DataFrame(
+                {"sweep": "real_robots", "run_id": rid, "t": t, "objects_collected": p * t / 5400.0}
+                | {"allocation_ratio": ns / 4.0, "switches": 0.0}
+            )
+        )
+    for i, (v, ps) in enumerate(speeds.items()):
+        for seed, p in enumerate(ps, 1):
+            rows.append(
+                {"sweep": "real_robots_speed", "run_id": f"p{i:04d}-s{seed:04d}", "overrides": json.dumps({"v": v})}
+                | common
+                | {"seed": seed, "speed": v, "objects_collected": p, "allocation_ratio_final": 0.5}
+            )
+    return pd.DataFrame(rows), pd.concat(frames)
+
+
+def test_real_robot_section_with_a_speed_calibration_and_several_seeds(tmp_path):
+    # 0.02 m/s collects 44 (median), the nearest to 40; 2 + 2 held over the last third in 2 of 3 runs
+    runs = [(1, 44.0, [4, 3, 2]), (2, 38.0, [1, 2, 3]), (3, 50.0, [2, 2, 2])]
+    speeds = {0.01: [20.0, 22.0, 25.0], 0.02: [41.0, 44.0, 47.0], 0.045: [95.0, 101.0, 99.0]}
+    t, series = _real_tables(runs, speeds)
+    lines, status = b12._section_real_robots(t, series, tmp_path)
+    text = "\n".join(lines)
+    assert "| 0.02 | 41/44/47 | 2.0 | 6 | 3 |" in text
+    assert "At 0.02 m/s the set-up collects a median 44 objects in 90 min, the nearest" in text
+    assert "the real-robot run cruises at 0.02 m/s" in text
+    assert "2 / 2 in 2, 3 / 1 in 1" in text
+    name, paper, ours, runs_text, verdict, crit, why = status["real"]
+    assert verdict == "*reproduced*" and "in at least half the runs" in crit
+    assert ours.startswith("2 / 2 held longest over the last third in 2 of 3 runs")
+    assert "by construction" in why and "`real_robots_speed`, 9 runs" in runs_text
+    # one run in three holding 2 + 2: the allocation check fails
+    runs[2] = (3, 50.0, [3, 3, 3])
+    t, series = _real_tables(runs, speeds)
+    _, status = b12._section_real_robots(t, series, tmp_path)
+    assert status["real"][4] == "*partly*"
