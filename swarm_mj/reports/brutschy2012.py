@@ -1064,7 +1064,16 @@ def _section_fig13(t: pd.DataFrame, series: pd.DataFrame, figures: Path, p_max: 
             + f" and the median run collected {np.median(sf['rate'][:, 1]):.0f} objects in the {span:g} min after "
             f"the move{', but' if sf['share'] >= 0.8 else ';'} R before the move was {q(sf['pre'])} instead of 0.5"
         )
-    status["fig13"] = status["fig13"] + (reason,)
+    end_r = _med(st["post"])
+    caveat = ""
+    if all(checks) and abs(end_r - 0.67) > 0.05:
+        caveat = (
+            f"R rose towards 0.67 in {st['share']:.0%} of the runs, but the median run ends at R = {end_r:.2f}, "
+            f"{0.67 - end_r:.2f} short of it ({(0.67 - end_r) * N:.1f} robots of {N}), where the paper's swarm "
+            '"quickly adapts to the change in the environment by reaching an allocation that matches the new arena '
+            'ratio" (Sect. 5.2.5)'
+        )
+    status["fig13"] = status["fig13"] + (reason, caveat)
     if sf:
         status["fig13"] = (
             status["fig13"][:2]
