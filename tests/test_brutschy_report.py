@@ -370,12 +370,13 @@ def test_real_robot_section_with_a_speed_calibration_and_several_seeds(tmp_path)
     assert "At 0.02 m/s the set-up collects a median 44 objects in 90 min, the nearest" in text
     assert "the real-robot run cruises at 0.02 m/s" in text
     assert "2 / 2 in 2, 3 / 1 in 1" in text
-    name, paper, ours, runs_text, verdict, crit, why = status["real"]
+    name, paper, ours, runs_text, verdict, crit, why, caveat = status["real"]
     assert verdict == "*reproduced*" and "in at least half the runs" in crit
     assert ours.startswith("2 / 2 held longest over the last third in 2 of 3 runs")
     assert "by construction" in why and "`real_robots_speed`, 9 runs" in runs_text
+    assert caveat.startswith("the objects check is met by construction")
     # one run in three holding 2 + 2: the allocation check fails
     runs[2] = (3, 50.0, [3, 3, 3])
     t, series = _real_tables(runs, speeds)
     _, status = b12._section_real_robots(t, series, tmp_path)
-    assert status["real"][4] == "*partly*"
+    assert status["real"][4] == "*partly*" and status["real"][7] == ""

@@ -1644,6 +1644,12 @@ def _section_real_robots(t: pd.DataFrame, series: pd.DataFrame, figures: Path) -
                 f"{whole_22:.0%} of the samples and {held} / {n - held} longest over the last third, while the objects "
                 "collected per third were" + ("" if not s else f" {p_thirds}")
             ),
+            (
+                f"the objects check is met by construction: the cruise speed was chosen for it ({speed_text}); the "
+                "allocation is the test"
+                if all(checks) and speed_text
+                else ""
+            ),
         )
     }
     return lines, status
