@@ -258,6 +258,15 @@ def test_readings_section_counts_each_readings_checks():
     _, status = b12._section_readings(t, series, 0.6, 400.0)
     assert status["readings"][6].startswith("no reading holds more of the two figures' checks than the default")
     assert "as printed, fold: Fig. 11 not run, Fig. 13 2 of 2" in status["readings"][6]
+    # a tie on the checks: said, with Fig. 13's adaptation beside the default's
+    f11[("swapped", False)] = good11
+    f13[("printed", False)] = f13[("swapped", False)] = (372.0, 0.5, 0.6, 0)
+    t, series = _readings_tables(f11, f13)
+    _, status = b12._section_readings(t, series, 0.6, 400.0)
+    assert (
+        "as many as the default hold Eq. 4 swapped (Fig. 13: R rose towards 0.67 in 100% of the runs against "
+        in (status["readings"][6])
+    )
 
 
 def _fig10_cells(mae_best_m: float = 10.0, k_effect: float = 0.0) -> pd.DataFrame:

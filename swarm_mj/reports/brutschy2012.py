@@ -1402,7 +1402,7 @@ def _section_readings(
         "Fig. 13 checks held | runs |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    held = {}
+    held, adapt = {}, {}
     for reading, (f11, f13) in found.items():
         stats = {}
         for m, g in f11.groupby("m"):
@@ -1416,6 +1416,7 @@ def _section_readings(
         st13 = _fig13_stats(f13, series, f13.sweep.iloc[0], p_max) if len(f13) else None
         c13 = fig13_checks(st13) if st13 else []
         held[reading] = (sum(c11), len(c11), sum(c13), len(c13))
+        adapt[reading] = (st13["share"], _med(st13["post"])) if st13 else None
         runs = [f"Fig. 11: {_runs_note(f11)}" if len(f11) else "", f"Fig. 13: {_runs_note(f13)}" if st13 else ""]
         lines.append(
             f"| {READINGS[reading]} | {per_m(0, '{:.2f}')} | {per_m(1, '{:.3f}')} | {per_m(2, '{:.0f}')} | "
@@ -1461,6 +1462,13 @@ def _section_readings(
         )
     else:
         verdict = f"no reading holds more of the two figures' checks than the default ({each}); it stays"
+        tied = [r for r in complete if r != default and total(r) == total(default) and adapt.get(r)]
+        if tied and adapt.get(default):
+            verdict += "; as many as the default hold " + ", ".join(
+                f"{READINGS[r]} (Fig. 13: R rose towards 0.67 in {adapt[r][0]:.0%} of the runs against the "
+                f"default's {adapt[default][0]:.0%}, median end R {adapt[r][1]:.2f} against {adapt[default][1]:.2f})"
+                for r in tied
+            )
     lines += [verdict[0].upper() + verdict[1:] + ".", ""]
     status = {
         "readings": (
