@@ -382,7 +382,7 @@ def _step(sense, memory, params, out):
         light = _light(sense.light[i], sense.yaw[i], r, params.sensor_dir)
         r.last_delay = np.nan
         _transitions(r, all_black, source, nest, sense.holding[i], sense.u[i], params)
-        _actions(i, r, all_black, white, light_grey, source, nest, light, sense, params, out)
+        _actions(i, r, all_black, white, light_grey, light, sense, params, out)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -490,15 +490,16 @@ def _fold(r, task):
 
 
 @numba.njit(cache=True, nogil=True)
-def _actions(i, r, all_black, white, light_grey, source, nest, light, sense, params, out):
+def _actions(i, r, all_black, white, light_grey, light, sense, params, out):
     """Robot i's commands in its (new) state: writes out.left/right/grip/release[i]."""
     s = r.state
-    # Past the interface: a harvester bound for it (or waiting) on the store side's floor, a
-    # storer bound for it on the harvest side's: the floor says which side a robot is on
-    # (Sect. 5.1), so it turns back. This happens when the interface moves under the robots
-    # (Fig. 13) or a robot is pushed across it; storers waiting do the same in ``_wait_s``.
+    # Past the interface: a harvester bound for it (or waiting) on the store side, a storer bound
+    # for it on the harvest side: the floor last crossed says which side a robot is on (Sect.
+    # 5.1; it is kept over mixed readings at a border and over the grey strips, and forgotten on
+    # black), so it turns back. This happens when the interface moves under the robots (Fig. 13)
+    # or a robot is pushed across it; storers waiting do the same in ``_wait_s``.
     bound_h = s == TO_INTERFACE_H or s == WAIT_H
-    past = (bound_h and (light_grey or nest)) or (s == TO_INTERFACE_S and (white or source))
+    past = (bound_h and r.last_floor == FLOOR_LIGHT_GREY) or (s == TO_INTERFACE_S and r.last_floor == FLOOR_WHITE)
     towards_light = s == TO_NEST or (bound_h and not past) or (s == TO_INTERFACE_S and past)
     goal = light if towards_light else wrap_one(light + np.pi)
     bearing = goal_with_avoidance_one(goal, sense.proximity[i], params.sensor_dir, params.proximity_range, 2.0)

@@ -7,6 +7,9 @@ import pandas as pd
 import pytest
 from swarm_mj.controllers.interface_delay import (
     BLACK_BELOW,
+    FLOOR_LIGHT_GREY,
+    FLOOR_UNKNOWN,
+    FLOOR_WHITE,
     HARVEST,
     STATES,
     STORE,
@@ -282,26 +285,35 @@ def test_report_mae_of_a_hand_made_series(tmp_path):
 
 
 @pytest.mark.parametrize(
-    ("state", "floor", "expect"),
+    ("state", "floor", "last", "expect"),
     [
-        # the light ahead (bearing 0): "towards the light" drives straight on, "away" turns on the spot
-        (TO_INTERFACE_H, 1.0, "ahead"),  # white: on its way, towards the nest's light
-        (TO_INTERFACE_H, 0.75, "turn"),  # light grey: past the interface, back away from the light
-        (WAIT_H, 0.75, "turn"),  # waiting, the interface moved away: back to it
-        (WAIT_H, 1.0, "ahead"),  # pushed out onto white: back in, towards the light
-        (WAIT_H, BLACK_BELOW / 10, "still"),  # in the interface: waits
-        (TO_INTERFACE_S, 0.75, "turn"),  # light grey: on its way, away from the light
-        (TO_INTERFACE_S, 1.0, "ahead"),  # white: past the interface, back towards the light
+        # the light ahead (bearing 0): "towards the light" drives straight on, "away" turns on the spot;
+        # floor: one grey level, or (a, b) for half the ground sensors on each; last: the floor crossed before
+        (TO_INTERFACE_H, 1.0, FLOOR_WHITE, "ahead"),  # white: on its way, towards the nest's light
+        (TO_INTERFACE_H, (1.0, 0.0), FLOOR_WHITE, "ahead"),  # reaching the interface from the harvest side
+        (TO_INTERFACE_H, 0.75, FLOOR_WHITE, "turn"),  # light grey: past the interface, back away from the light
+        (TO_INTERFACE_H, (0.75, 0.0), FLOOR_LIGHT_GREY, "turn"),  # coming back: the border does not turn it again
+        (TO_INTERFACE_H, 0.5, FLOOR_LIGHT_GREY, "turn"),  # in the nest
+        (WAIT_H, 0.75, FLOOR_UNKNOWN, "turn"),  # waiting, the interface moved away: back to it
+        (WAIT_H, 1.0, FLOOR_UNKNOWN, "ahead"),  # pushed out onto white: back in, towards the light
+        (WAIT_H, BLACK_BELOW / 10, FLOOR_UNKNOWN, "still"),  # in the interface: waits
+        (WAIT_H, (0.75, 0.0), FLOOR_UNKNOWN, "still"),  # half out of it, never left it: waits
+        (TO_INTERFACE_S, 0.75, FLOOR_LIGHT_GREY, "turn"),  # light grey: on its way, away from the light
+        (TO_INTERFACE_S, 1.0, FLOOR_LIGHT_GREY, "ahead"),  # white: past the interface, back towards the light
+        (TO_INTERFACE_S, (1.0, 0.0), FLOOR_WHITE, "ahead"),  # coming back over the border
+        (TO_INTERFACE_S, 0.5, FLOOR_WHITE, "ahead"),  # in the source
     ],
 )
-def test_a_robot_past_the_interface_turns_back(state, floor, expect):
+def test_a_robot_past_the_interface_turns_back(state, floor, last, expect):
     n, dt = 1, 0.2
     ctrl = InterfaceDelay(n, robot_type("sbot"), {"mode": "fixed"}, np.random.default_rng(1))
     ctrl.state[:] = state
     ctrl.role[:] = HARVEST if state in (TO_INTERFACE_H, WAIT_H) else STORE
     ctrl.wait[:] = 5.0  # settled
+    ctrl.last_floor[:] = last
     obs = _waiting_obs(n, 10.0, dt)
-    obs.ground[:] = floor
+    half = obs.ground.shape[1] // 2
+    obs.ground[:, :half], obs.ground[:, half:] = (floor, floor) if np.isscalar(floor) else floor
     obs.holding[:] = state != TO_INTERFACE_S
     cmd = ctrl.step(obs)
     left, right = cmd.left[0], cmd.right[0]
@@ -327,7 +339,9 @@ def test_no_harvester_is_stranded_past_a_moved_interface():
     x = world.poses()[:, 0]
     interface = next(z for z in world.layout.zones if z.name == "interface").rect
     assert bound.sum() >= 4  # harvesters to check
-    assert np.all(x[bound] < interface[2] + 0.1), np.sort(x[bound])
+    # none beyond the interface: a robot whose ground sensors (0.03 m from its centre) all read the
+    # store side's floor turns back; one half out of the interface may wait there
+    assert np.all(x[bound] < interface[2] + 0.03), np.sort(x[bound])
 
 
 def _run(overrides: list[str]) -> tuple[World, pd.DataFrame]:
