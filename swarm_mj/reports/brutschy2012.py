@@ -293,9 +293,12 @@ def _windows(s: pd.DataFrame, start: float = 0.0, end: float = np.inf) -> np.nda
     return np.diff(sw[np.clip(idx, 0, len(t) - 1)])
 
 
-def _run_series(series: pd.DataFrame, sweep: str, runs: pd.DataFrame) -> list[pd.DataFrame]:
-    by = {rid: g for rid, g in series[series.sweep == sweep].groupby("run_id")}
-    return [by[r].reset_index(drop=True) for r in runs.run_id if r in by]
+def _run_series(series: pd.DataFrame, runs: pd.DataFrame) -> list[pd.DataFrame]:
+    """The series of ``runs`` (each of its own sweep), in the runs' order; runs without one left out."""
+    keys = set(zip(runs.sweep, runs.run_id, strict=True))
+    mine = series[[k in keys for k in zip(series.sweep, series.run_id, strict=True)]]
+    by = {k: g for k, g in mine.groupby(["sweep", "run_id"])}
+    return [by[k].reset_index(drop=True) for k in zip(runs.sweep, runs.run_id, strict=True) if k in by]
 
 
 def _sweep_files(study: Path) -> dict[str, tuple[str, dict]]:
@@ -750,24 +753,17 @@ def _section_fig11(
     fig, axes = plt.subplots(1, 3, figsize=(14, 3.5))
     stats, boxes = {}, []
     for i, (m, runs) in enumerate(sub.groupby("m")):
-        s = _run_series(series, "fig11", runs)
-        mae = np.array([mean_absolute_error(x.allocation_ratio, r_opt) for x in s])
-        p_rel = runs.objects_collected.to_numpy(float) / p_max if p_max else np.full(len(runs), np.nan)
-        s2 = np.concatenate([_windows(x) for x in s]) if s else np.array([])
+        stats[int(m)] = v = _fig11_stats(runs, series, r_opt, p_max)
+        s, s2, early = v["series"], v["s2"], v["early"]
         ref = PAPER["fig11"].get(int(m), {})
-        paper_p = "/".join(f"{v:.2f}" for v in ref.get("p_rel", ())) or "–"
-        paper_mae = "/".join(f"{v:.3f}" for v in ref.get("mae", ())) or "–"
+        paper_p = "/".join(f"{x:.2f}" for x in ref.get("p_rel", ())) or "–"
+        paper_mae = "/".join(f"{x:.3f}" for x in ref.get("mae", ())) or "–"
         s2_text = f"{q(s2, fmt='{:.0f}')}, {s2.max():.0f}" if len(s2) else "–"
-        early = [
-            np.median([x.allocation_ratio[x.t <= minute * 60 + 1e-6].iloc[-1] for x in s]) if s else np.nan
-            for minute in (5, 10)
-        ]
         lines.append(
-            f"| {m:g} | {q(p_rel)} | {paper_p} | {q(mae, fmt='{:.3f}')} | {q(runs.mae, fmt='{:.3f}')} | "
+            f"| {m:g} | {q(v['p_rel'])} | {paper_p} | {q(v['mae'], fmt='{:.3f}')} | {q(runs.mae, fmt='{:.3f}')} | "
             f"{paper_mae} | {s2_text} | {q(runs.switches_total, fmt='{:.0f}')} | {early[0]:.2f} / {early[1]:.2f} | "
             f"{len(runs)} |"
         )
-        stats[int(m)] = {"p_rel": p_rel, "mae": mae, "s2": s2, "runs": runs}
         boxes.append((f"m = {m:g}", s2))
         if s:
             plots.quantile_band(
@@ -902,10 +898,10 @@ def _section_fig12(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict]:
     return lines + ["", "Figure `fig12_swarm_size.png`.", ""], status
 
 
-def _fig13_stats(sub: pd.DataFrame, series: pd.DataFrame, sweep: str, p_max: float | None) -> dict:
+def _fig13_stats(sub: pd.DataFrame, series: pd.DataFrame, p_max: float | None) -> dict:
     """R before the move and at the end (means over the last ``span`` s of each), the runs whose R
     rose towards 0.67, S_2min before and after, P/P_max18, and the series."""
-    s = _run_series(series, sweep, sub)
+    s = _run_series(series, sub)
     move = float(sub.interface_move_time.iloc[0])
     end = float(sub.duration_min.iloc[0]) * 60.0
     span = min(600.0, move, end - move)
@@ -942,9 +938,9 @@ def _section_fig13(t: pd.DataFrame, series: pd.DataFrame, figures: Path, p_max: 
     lines = ["## Fig. 13: adaptivity (the interface moves at 30 min, symmetric → asymmetric)", ""]
     if sub.empty:
         return lines + ["(not run: `swarm-mj sweep runs/brutschy2012/fig13.toml`)", ""], {}
-    st = _fig13_stats(sub, series, "fig13", p_max)
+    st = _fig13_stats(sub, series, p_max)
     fold = t[t.sweep == "fig13_fold"]
-    sf = _fig13_stats(fold, series, "fig13_fold", p_max) if len(fold) else None
+    sf = _fig13_stats(fold, series, p_max) if len(fold) else None
     span = st["span"] / 60
     lines += [f"{_runs_note(sub)}: the method as everywhere else (`fold_switch_wait = false`)."]
     if sf:
@@ -1069,7 +1065,8 @@ def _section_fig13(t: pd.DataFrame, series: pd.DataFrame, figures: Path, p_max: 
     if all(checks) and abs(end_r - 0.67) > 0.05:
         caveat = (
             f"R rose towards 0.67 in {st['share']:.0%} of the runs, but the median run ends at R = {end_r:.2f}, "
-            f"{0.67 - end_r:.2f} short of it ({(0.67 - end_r) * N:.1f} robots of {N}), where the paper's swarm "
+            f"{abs(0.67 - end_r):.2f} {'short of' if end_r < 0.67 else 'above'} it ({abs(0.67 - end_r) * N:.1f} "
+            f"robots of {N}), where the paper's swarm "
             '"quickly adapts to the change in the environment by reaching an allocation that matches the new arena '
             'ratio" (Sect. 5.2.5)'
         )
@@ -1088,12 +1085,13 @@ FIRST_ROLES = ("store", "harvest", "random")
 FIRST_ROLE_TEXT = {"store": "all storers", "harvest": "all harvesters", "random": "half and half at random"}
 
 
-def _fig11_first_stats(runs: pd.DataFrame, series: pd.DataFrame, sweep: str, r_opt: float, p_max: float | None):
-    """Fig. 11 m = 50 numbers of one reading: P/P_max18, the MAE against our R_opt (from the
-    series) and against 0.67, S_2min and the median R at 5 and 10 min."""
-    s = _run_series(series, sweep, runs)
+def _fig11_stats(runs: pd.DataFrame, series: pd.DataFrame, r_opt: float, p_max: float | None) -> dict:
+    """Fig. 11 numbers of one condition (one m, one reading): P/P_max18, the MAE against our R_opt
+    (from the series) and against 0.67, S_2min, the median R at 5 and 10 min, and the series."""
+    s = _run_series(series, runs)
     return {
         "runs": runs,
+        "series": s,
         "p_rel": runs.objects_collected.to_numpy(float) / p_max if p_max else np.full(len(runs), np.nan),
         "mae": np.array([mean_absolute_error(x.allocation_ratio, r_opt) for x in s]),
         "mae67": runs.mae.to_numpy(float),
@@ -1154,10 +1152,7 @@ def _section_first_role(
         groups = {r: g for r, g in groups.items() if len(g)}
         if not groups or (m != 50 and len(groups) < 2):
             continue
-        st = {
-            r: _fig11_first_stats(g, series, "fig11" if r == "store" else "fig11_first", r_opt, p_max)
-            for r, g in groups.items()
-        }
+        st = {r: _fig11_stats(g, series, r_opt, p_max) for r, g in groups.items()}
         ref = PAPER["fig11"][m]
         lines += [
             f"**Fig. 11, m = {m}**"
@@ -1196,7 +1191,7 @@ def _section_first_role(
             ]
     st13 = {}
     if f13:
-        st13 = {r: _fig13_stats(g, series, "fig13" if r == "store" else "fig13_first", p_max) for r, g in f13.items()}
+        st13 = {r: _fig13_stats(g, series, p_max) for r, g in f13.items()}
         span = next(iter(st13.values()))["span"] / 60
         lines += [
             f"**Fig. 13** (R: the mean of the last {span:g} min before the move and of the run; 25/50/75 %):",
@@ -1390,7 +1385,8 @@ def _section_readings(
         "- `fold_switch_wait`: whether a wait that ends in a switch updates d^ of the subtask left (the paper "
         'updates d^ "whenever a robot completes a subtask"; a switch completes none).',
         "",
-        "Everything else as in the Fig. 11 and Fig. 13 sections (every robot first a storer; the same seeds). "
+        "Everything else as in the Fig. 11 and Fig. 13 sections (every robot first a storer); the runs column "
+        "gives each reading's seeds, and the notes above say which runs ran on earlier physics. "
         "Fig. 11's checks: m = 8's six quantiles within ± 0.05 of the paper's, m = 50's and m = 0's orderings "
         "against m = 8 (two each); Fig. 13's: R rose towards 0.67 in ≥ 80 % of the runs, median P/P_max18 "
         "within 0.05 of 0.93. P/P_max18 with "
@@ -1406,14 +1402,14 @@ def _section_readings(
     for reading, (f11, f13) in found.items():
         stats = {}
         for m, g in f11.groupby("m"):
-            stats[int(m)] = _fig11_first_stats(g, series, g.sweep.iloc[0], r_opt, p_max)
+            stats[int(m)] = _fig11_stats(g, series, r_opt, p_max)
         med, checks11 = fig11_checks(stats)
         c11 = [c for m in (8, 50, 0) for c in checks11.get(m, [])]
 
         def per_m(i, fmt, med=med):
             return " / ".join(fmt.format(med[m][i]) if m in med else "–" for m in (0, 8, 50))
 
-        st13 = _fig13_stats(f13, series, f13.sweep.iloc[0], p_max) if len(f13) else None
+        st13 = _fig13_stats(f13, series, p_max) if len(f13) else None
         c13 = fig13_checks(st13) if st13 else []
         held[reading] = (sum(c11), len(c11), sum(c13), len(c13))
         adapt[reading] = (st13["share"], _med(st13["post"])) if st13 else None
@@ -1489,22 +1485,24 @@ def _section_readings(
     return lines, status
 
 
-def _held_longest(x: pd.DataFrame, n: int) -> tuple[int, np.ndarray, np.ndarray]:
-    """One real-robot run's series: the storer count held longest over its last third, and the
-    share of the samples at each storer count over the whole run and over the last third."""
+def _held_longest(x: pd.DataFrame, n: int) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
+    """One real-robot run's series: the storer count held longest over its last third, the share
+    of the samples at each storer count over the whole run and over the last third, and the
+    storer count at each sample."""
     end = float(x.t.iloc[-1])
     ns = np.rint(x.allocation_ratio.to_numpy(float) * n).astype(int)
     late = x.t.to_numpy(float) >= end - end / 3
     whole, last = np.bincount(ns, minlength=n + 1) / len(ns), np.bincount(ns[late], minlength=n + 1) / late.sum()
-    return int(np.argmax(last)), whole, last
+    return int(np.argmax(last)), whole, last, ns
 
 
-def _real_speed(t: pd.DataFrame, speed: float) -> tuple[list[str], str]:
-    """The cruise-speed runs of the real-robot set-up (``real_robots_speed``): a table, and a
-    sentence on the speed nearest the paper's 40 objects against the one the run used."""
+def _real_speed(t: pd.DataFrame, speed: float) -> tuple[list[str], str, bool]:
+    """The cruise-speed runs of the real-robot set-up (``real_robots_speed``): a table, a sentence
+    on the speed nearest the paper's 40 objects against the one the run used, and whether the run
+    used that speed."""
     cal = t[t.sweep == "real_robots_speed"]
     if cal.empty:
-        return [], ""
+        return [], "", False
     lines = [
         f"Cruise speed ({_runs_note(cal)}): the paper does not give its s-bots' speed, only that they were slow and "
         "collected 40 objects in 90 min.",
@@ -1526,7 +1524,7 @@ def _real_speed(t: pd.DataFrame, speed: float) -> tuple[list[str], str]:
         f"at {best:g} m/s the set-up collects a median {med[best]:.0f} objects in 90 min, the nearest of these speeds "
         f"to the paper's {PAPER['real_objects']}; the real-robot run cruises at {speed:g} m/s"
     )
-    return lines + ["", text[0].upper() + text[1:] + ".", ""], text
+    return lines + ["", text[0].upper() + text[1:] + ".", ""], text, bool(np.isclose(best, speed))
 
 
 def _section_real_robots(t: pd.DataFrame, series: pd.DataFrame, figures: Path) -> tuple[list[str], dict]:
@@ -1537,9 +1535,9 @@ def _section_real_robots(t: pd.DataFrame, series: pd.DataFrame, figures: Path) -
     row = sub.iloc[0]
     n = int(row.N)
     storers = int(round(row.allocation_ratio_final * n))
-    speed_lines, speed_text = _real_speed(t, float(row.speed))
+    speed_lines, speed_text, calibrated = _real_speed(t, float(row.speed))
     lines += speed_lines
-    s = _run_series(series, "real_robots", sub.iloc[:1])
+    s = _run_series(series, sub.iloc[:1])
     lines += [
         f"{_runs_note(sub)}; {row.objects} objects, first role {row.first_role}, start in the {row.start_zone} area, "
         f"cruise speed {row.speed:g} m/s, c_s = {row.switch_cost:g} s."
@@ -1558,8 +1556,7 @@ def _section_real_robots(t: pd.DataFrame, series: pd.DataFrame, figures: Path) -
             f"{w[:third].sum():.0f} in the first {third * WINDOW / 60:g} min, {w[-third:].sum():.0f} in the last "
             f"{third * WINDOW / 60:g} min"
         )
-        held, whole, last = _held_longest(x, n)
-        ns = np.rint(x.allocation_ratio.to_numpy(float) * n).astype(int)
+        held, whole, last, ns = _held_longest(x, n)
         lines += [
             "Share of the samples at each allocation (storers / harvesters):",
             "",
@@ -1601,7 +1598,7 @@ def _section_real_robots(t: pd.DataFrame, series: pd.DataFrame, figures: Path) -
         f"switches; {row.objects_collected:.0f} objects"
     )
     if len(sub) > 1:
-        helds = [_held_longest(x, n)[0] for x in _run_series(series, "real_robots", sub)]
+        helds = [_held_longest(x, n)[0] for x in _run_series(series, sub)]
         k = sum(h == n // 2 for h in helds)
         counts = ", ".join(f"{c} / {n - c} in {helds.count(c)}" for c in sorted(set(helds)))
         lines += [
@@ -1610,7 +1607,7 @@ def _section_real_robots(t: pd.DataFrame, series: pd.DataFrame, figures: Path) -
             f"{q(sub.switches_total, fmt='{:.0f}')}.",
             "",
         ]
-        checks = [n == 4 and k >= len(helds) / 2, obj_ok]
+        checks = [n == 4 and len(helds) == len(sub) and k >= len(sub) / 2, obj_ok]
         ours = (
             f"{n // 2} / {n - n // 2} held longest over the last third in {k} of {len(helds)} runs ({counts}); "
             f"objects {q(objects, fmt='{:.0f}')}; first run: {ours}"
@@ -1624,10 +1621,10 @@ def _section_real_robots(t: pd.DataFrame, series: pd.DataFrame, figures: Path) -
         crit = (
             "the allocation held longest over the last third of the run is 2 + 2, and objects within a factor 2 of 40"
         )
-    if float(row.speed) == 0.09:
+    if not calibrated:
         why_p = (
             'objects: the real s-bots were slow ("due to the low wheel-speed") and ran 18 segments of 5 min '
-            "with recharges, ours cruise at the simulation's 0.09 m/s without stops, so P is not comparable"
+            f"with recharges, ours cruise at {row.speed:g} m/s without stops, a speed not chosen for P"
         )
     else:
         why_p = (
@@ -1655,7 +1652,7 @@ def _section_real_robots(t: pd.DataFrame, series: pd.DataFrame, figures: Path) -
             (
                 f"the objects check is met by construction: the cruise speed was chosen for it ({speed_text}); the "
                 "allocation is the test"
-                if all(checks) and speed_text
+                if all(checks) and calibrated
                 else ""
             ),
         )
