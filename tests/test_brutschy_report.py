@@ -389,3 +389,8 @@ def test_real_robot_section_with_a_speed_calibration_and_several_seeds(tmp_path)
     t, series = _real_tables(runs, speeds)
     _, status = b12._section_real_robots(t, series, tmp_path)
     assert status["real"][4] == "*partly*" and status["real"][7] == ""
+    # a run without its series cannot count towards 2 + 2
+    runs[2] = (3, 50.0, [2, 2, 2])
+    t, series = _real_tables(runs, speeds)
+    _, status = b12._section_real_robots(t, series[series.run_id != "p0000-s0002"], tmp_path)
+    assert status["real"][4] == "*partly*"
