@@ -79,17 +79,24 @@ def _waiting_obs(n: int, t: float, dt: float) -> Observation:
     )
 
 
+def _switch_cycles(ctrl: InterfaceDelay, n: int, dt: float, cycles: int = 300) -> np.ndarray:
+    """Step ``n`` waiting robots for ``cycles`` control cycles: the cycle at which each switched
+    (-1: never)."""
+    switched_at = np.full(n, -1)
+    for q in range(1, cycles + 1):
+        ctrl.step(_waiting_obs(n, q * dt, dt))
+        newly = (switched_at < 0) & (ctrl.state == STATES.index("switching"))
+        switched_at[newly] = q
+    return switched_at
+
+
 def test_controller_switching_follows_eq_1():
     """Storers waiting in the interface with no harvester in sight: the fraction that has
     switched after q cycles matches Eq. 1's cumulative probability (Monte-Carlo, 20000 robots)."""
     n, dt = 20000, 0.2
     ctrl = InterfaceDelay(n, robot_type("sbot"), {"m": 8, "k": 1, "delay_init": [5.0, 5.0]}, np.random.default_rng(11))
     ctrl.state[:] = WAIT_S
-    switched_at = np.full(n, -1)
-    for q in range(1, 301):  # 60 s
-        ctrl.step(_waiting_obs(n, q * dt, dt))
-        newly = (switched_at < 0) & (ctrl.state == STATES.index("switching"))
-        switched_at[newly] = q
+    switched_at = _switch_cycles(ctrl, n, dt)
     for cycles in (100, 200, 300):
         expected = cumulative_switch_probability(cycles, 1 / dt, 5.0, 5.0, 8, 1, 0.01)
         measured = np.mean((switched_at > 0) & (switched_at <= cycles))
@@ -107,11 +114,7 @@ def test_controller_switching_follows_eq_1_with_unequal_delays(eq4):
     ctrl = InterfaceDelay(n, robot_type("sbot"), params, np.random.default_rng(12))
     ctrl.d_hat[:, HARVEST], ctrl.d_hat[:, STORE] = 2.0, 4.0
     ctrl.state[:] = WAIT_S
-    switched_at = np.full(n, -1)
-    for q in range(1, 301):  # 60 s
-        ctrl.step(_waiting_obs(n, q * dt, dt))
-        newly = (switched_at < 0) & (ctrl.state == STATES.index("switching"))
-        switched_at[newly] = q
+    switched_at = _switch_cycles(ctrl, n, dt)
     other = "printed" if eq4 == "swapped" else "swapped"
     for cycles in (150, 300):
         measured = np.mean((switched_at > 0) & (switched_at <= cycles))

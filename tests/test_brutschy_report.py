@@ -122,46 +122,35 @@ def test_crossover_interpolates_between_grid_points():
     assert b12.crossover(med.assign(single_group=[300.0, 300.0, 300.0])) is None
 
 
+def _hand_run(sweep: str, rid: str, fig: str, p: float, r: tuple[float, float], switches, **fields):
+    """One hand-made run of a Fig. 11 or Fig. 13 sweep: its row (P = ``p``) and its series (P
+    rising linearly, R = r[0] before 1800 s and r[1] after, the cumulative ``switches``)."""
+    t = np.arange(0.0, 3600.0 + 1e-9, 5.0)
+    row = {"sweep": sweep, "run_id": rid, "objects_collected": p, "mae": 0.1, "mae_before": 0.1, "mae_after": 0.1}
+    row |= {"switches_total": 5.0, "duration_min": 60.0, "fidelity": "fast"}
+    row |= {"interface_move_time": 1800.0 if fig == "fig13" else np.nan, **fields}
+    frame = pd.DataFrame(
+        {"sweep": sweep, "run_id": rid, "t": t, "objects_collected": p * t / 3600.0}
+        | {"allocation_ratio": np.where(t < 1800, r[0], r[1]), "switches": switches(t)}
+    )
+    return row, frame
+
+
 def _first_role_tables(f11: dict, f13: dict) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Runs and series of the first-role comparison by hand: per reading, Fig. 11 m = 50 runs
     (P, constant R) and Fig. 13 runs (P, R before and after the move at 1800 s), 3 seeds each."""
     rows, frames = [], []
-    t = np.arange(0.0, 3600.0 + 1e-9, 5.0)
     for fig, table in (("fig11", f11), ("fig13", f13)):
         for role, (p, r_pre, r_post) in table.items():
             sweep = fig if role == "store" else f"{fig}_first"
             for seed in (1, 2, 3):
-                rid = f"{role}-s{seed}"
-                rows.append(
-                    {
-                        "sweep": sweep,
-                        "run_id": rid,
-                        "overrides": json.dumps({"first_role": role}),
-                        "m": 50.0 if fig == "fig11" else 8.0,
-                        "first_role": role,
-                        "seed": seed,
-                        "objects_collected": p,
-                        "mae": 0.1,
-                        "mae_before": 0.1,
-                        "mae_after": 0.1,
-                        "switches_total": 5.0,
-                        "duration_min": 60.0,
-                        "fidelity": "fast",
-                        "interface_move_time": 1800.0 if fig == "fig13" else np.nan,
-                    }
-                )
-                frames.append(
-                    pd.DataFrame(
-                        {
-                            "sweep": sweep,
-                            "run_id": rid,
-                            "t": t,
-                            "objects_collected": p * t / 3600.0,
-                            "allocation_ratio": np.where(t < 1800, r_pre, r_post),
-                            "switches": 0.0,
-                        }
-                    )
-                )
+                row, frame = _hand_run(
+                    sweep, f"{role}-s{seed}", fig, p, (r_pre, r_post), lambda t: 0.0,
+                    overrides=json.dumps({"first_role": role}), m=50.0 if fig == "fig11" else 8.0,
+                    first_role=role, seed=seed,
+                )  # fmt: skip
+                rows.append(row)
+                frames.append(frame)
     return pd.DataFrame(rows), pd.concat(frames)
 
 
@@ -191,46 +180,20 @@ def _readings_tables(f11: dict, f13: dict) -> tuple[pd.DataFrame, pd.DataFrame]:
     (eq4, fold), Fig. 11 runs per m (P, constant R, one switch every ``every`` min) and Fig. 13
     runs (P, R before and after the move at 1800 s)."""
     rows, frames = [], []
-    t = np.arange(0.0, 3600.0 + 1e-9, 5.0)
     cases = [("fig11", r, m, v) for r, by_m in f11.items() for m, v in by_m.items()]
     cases += [("fig13", r, 8.0, v) for r, v in f13.items()]
     for fig, (eq4, fold), m, (p, r_pre, r_post, every) in cases:
         default = (eq4, fold) == ("printed", False)
         sweep = fig if default else {"fig11": "fig11_readings", "fig13": "fig13_eq4"}[fig]
         for seed in (1, 2, 3):
-            rid = f"{eq4}-{fold}-{m:g}-s{seed}"
-            rows.append(
-                {
-                    "sweep": sweep,
-                    "run_id": rid,
-                    "overrides": json.dumps({"eq4": eq4, "fold": fold, "m": m}),
-                    "m": m,
-                    "first_role": "store",
-                    "eq4": eq4,
-                    "fold_switch_wait": fold,
-                    "seed": seed,
-                    "objects_collected": p,
-                    "mae": 0.1,
-                    "mae_before": 0.1,
-                    "mae_after": 0.1,
-                    "switches_total": 5.0,
-                    "duration_min": 60.0,
-                    "fidelity": "fast",
-                    "interface_move_time": 1800.0 if fig == "fig13" else np.nan,
-                }
-            )
-            frames.append(
-                pd.DataFrame(
-                    {
-                        "sweep": sweep,
-                        "run_id": rid,
-                        "t": t,
-                        "objects_collected": p * t / 3600.0,
-                        "allocation_ratio": np.where(t < 1800, r_pre, r_post),
-                        "switches": np.floor(t / (60.0 * every)) if every else 0.0,
-                    }
-                )
-            )
+            row, frame = _hand_run(
+                sweep, f"{eq4}-{fold}-{m:g}-s{seed}", fig, p, (r_pre, r_post),
+                (lambda t, every=every: np.floor(t / (60.0 * every))) if every else (lambda t: 0.0),
+                overrides=json.dumps({"eq4": eq4, "fold": fold, "m": m}), m=m, first_role="store", eq4=eq4,
+                fold_switch_wait=fold, seed=seed,
+            )  # fmt: skip
+            rows.append(row)
+            frames.append(frame)
     return pd.DataFrame(rows), pd.concat(frames)
 
 
