@@ -10,6 +10,14 @@ A sweep file (TOML)::
     [[cases]]                         # optional: named variants, each crossed with the grid
     name = "two groups"
     "swarm.0.controller" = "interface_delay"
+    [[cases]]
+    name = "N = 4"
+    "swarm.0.count" = 4
+    [cases.grid]                      # optional: a grid of this case only, crossed with [grid]
+    "swarm.0.params.n_store" = [1, 2, 3]
+
+A case's own grid gives designs that are not a product, such as every N_s of 1..N-1 for each
+swarm size N; a ``--grid`` entry replaces the key in the file's grid and in every case's.
 
 The results store in the output folder: ``sweep.json`` (the expanded sweep), ``runs/<id>.json``
 and ``series/<id>.parquet`` written by each run as it finishes (so a killed sweep loses no
@@ -89,6 +97,17 @@ class SweepError(ConfigError):
     """A sweep file that cannot be run (exit status 2)."""
 
 
+def _check_grid(path: Path, where: str, grid: Any, base_config: Config, base_path: Path) -> None:
+    """SweepError unless ``grid`` is a table of existing dotted keys -> non-empty lists."""
+    if not isinstance(grid, dict):
+        raise SweepError(f"sweep {path}: {where} must be a table of dotted keys -> lists (got {grid!r})")
+    for key, values in grid.items():
+        if not isinstance(values, list) or not values:
+            raise SweepError(f"sweep {path}: {where}.{key} = {values!r} must be a non-empty list")
+        if not _key_exists(base_config, key):
+            raise SweepError(f"sweep {path}: {where} key {key!r} does not exist in the scenario {base_path.name}")
+
+
 def _key_exists(config: Config, key: str) -> bool:
     """Whether dotted ``key`` names a setting of the scenario (defaults included)."""
     parts = key.split(".")
@@ -134,7 +153,8 @@ def load_sweep(
     data = read_toml(path)
     if repetitions is not None:
         data["repetitions"] = repetitions
-    for assignment in grid:
+    grid_overrides = list(grid)
+    for assignment in grid_overrides:
         key, sep, text = assignment.partition("=")
         try:
             values = tomllib.loads(f"v = {text}")["v"] if sep else None
@@ -175,13 +195,7 @@ def load_sweep(
             f"sweep {path}: repetitions = {reps!r} must be a count >= 1 or a non-empty list of distinct seeds >= 0"
         )
     grid = data.get("grid", {})
-    if not isinstance(grid, dict):
-        raise SweepError(f"sweep {path}: [grid] must be a table of dotted keys -> lists")
-    for key, values in grid.items():
-        if not isinstance(values, list) or not values:
-            raise SweepError(f"sweep {path}: grid.{key} = {values!r} must be a non-empty list")
-        if not _key_exists(base_config, key):
-            raise SweepError(f"sweep {path}: grid key {key!r} does not exist in the scenario {base_path.name}")
+    _check_grid(path, "grid", grid, base_config, base_path)
     cases = data.get("cases", [{}]) or [{}]
     if not isinstance(cases, list) or not all(isinstance(c, dict) for c in cases):
         raise SweepError(f"sweep {path}: cases = {cases!r} must be a list of tables ([[cases]])")
@@ -192,17 +206,20 @@ def load_sweep(
             shown = ", ".join(repr(n) for n in names if n is not None) or "none"
             raise SweepError(f"sweep {path}: --case {missing[0]!r} is not a case of the file (cases: {shown})")
         cases = [c for c in cases if c.get("name") in only_cases]
+    replaced = {a.partition("=")[0].strip() for a in grid_overrides}  # --grid wins over a case's grid
+    points, case_keys = [], []
     for i, case in enumerate(cases):
-        for key in case:
+        own = case.get("grid", {})
+        _check_grid(path, f"cases.{i}.grid", own, base_config, base_path)
+        fixed = {k: v for k, v in case.items() if k != "grid"}
+        for key in fixed:
             if key != "name" and not _key_exists(base_config, key):
                 raise SweepError(f"sweep {path}: cases.{i} key {key!r} does not exist in the scenario {base_path.name}")
-    keys = list(grid)
-    points = []
-    for case in cases:
-        for combo in itertools.product(*grid.values()):
-            points.append({**dict(case), **dict(zip(keys, combo, strict=True))})
-    case_keys = [k for c in cases for k in c if k not in keys]
-    keys = list(dict.fromkeys(case_keys + keys))
+        case_grid = {**grid, **{k: v for k, v in own.items() if k not in replaced}}
+        for combo in itertools.product(*case_grid.values()):
+            points.append({**fixed, **dict(zip(case_grid, combo, strict=True))})
+        case_keys += [k for k in [*fixed, *case_grid] if k not in grid]
+    keys = list(dict.fromkeys(case_keys + list(grid)))
     metrics = data.get("metrics")
     if metrics is not None and (not isinstance(metrics, list) or not all(isinstance(m, str) for m in metrics)):
         raise SweepError(f"sweep {path}: metrics = {metrics!r} must be a list of metric names")

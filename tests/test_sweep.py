@@ -297,3 +297,38 @@ def test_only_named_cases_run(tmp_path):
         load_sweep(path, only_cases=["greedy"])
     assert cli("sweep", path, "--out", tmp_path / "bad", "--quiet", "--case", "greedy") == 2
     assert not (tmp_path / "bad").exists()
+
+
+def test_a_case_grid_is_crossed_with_that_case_only(tmp_path):
+    """Fig. 8's design, N_s = 1..N-1 for each N, is not a product: each case (a swarm size) has
+    its own grid, crossed with the file's; --grid replaces a key in both."""
+    from swarm_mj.sweep import SweepError, load_sweep
+
+    path = ROOT / "runs" / "brutschy2012" / "fig8.toml"
+    sweep = load_sweep(path, repetitions=1)
+    pairs = {(p["arena.preset"], p["swarm.0.count"], p["swarm.0.params.n_store"]) for p in sweep.points}
+    expected = {
+        (a, n, k)
+        for a in ("brutschy2012-symmetric", "brutschy2012-asymmetric")
+        for n in range(4, 31)
+        for k in range(1, n)
+    }
+    assert pairs == expected and len(sweep.points) == len(expected) == 2 * 432
+    assert all("grid" not in p for p in sweep.points)
+    few = load_sweep(path, repetitions=1, only_cases=["N = 5"], grid=['arena.preset=["brutschy2012-asymmetric"]'])
+    assert [(p["swarm.0.count"], p["swarm.0.params.n_store"]) for p in few.points] == [(5, k) for k in (1, 2, 3, 4)]
+    one = load_sweep(path, repetitions=1, only_cases=["N = 5"], grid=["swarm.0.params.n_store=[2]"])
+    assert sorted(p["swarm.0.params.n_store"] for p in one.points) == [2, 2]  # both arenas
+    bad = tmp_path / "bad.toml"
+    (tmp_path / "tiny.toml").write_text((DATA / "tiny.toml").read_text())
+    for text, message in [
+        (
+            '[[cases]]\nname = "a"\n[cases.grid]\n"run.durashun" = [1]\n',
+            "cases.0.grid key 'run.durashun' does not exist",
+        ),
+        ('[[cases]]\nname = "a"\n[cases.grid]\n"run.duration" = []\n', "cases.0.grid.run.duration = [] must be"),
+        ('[[cases]]\nname = "a"\ngrid = 3\n', "cases.0.grid must be a table"),
+    ]:
+        bad.write_text('base = "tiny.toml"\n' + text)
+        with pytest.raises(SweepError, match=message.replace("[", r"\[").replace(".", r"\.")):
+            load_sweep(bad)
