@@ -287,20 +287,97 @@ def test_fig12_caveats_by_hand(tmp_path):
     # P / N peaks at N = 20 and falls at N = 30 beyond the seeds' scatter (5 runs each, all of N = 30's below all
     # of N = 20's: Mann-Whitney p 0.008), but P itself still grows to N = 30: the criterion holds, with a caveat
     t = _fig12_runs({10: [15.0] * 5, 20: [21.0, 21.5, 22.0, 22.5, 23.0], 30: [18.0, 18.2, 18.5, 18.8, 19.0]})
-    _, status = b12._section_fig12(t, tmp_path)
+    _, status = b12._section_fig12(t, tmp_path, NO_P_MAX_N)
     assert status["fig12"][4] == "*reproduced*"
     caveat = status["fig12"][7]
     assert caveat.startswith("P itself does not fall at the high end: the median P is largest (555) at N = 30")
     # 3 runs a size (p 0.1 at best) and P falling at N = 30: only the scatter is said
     t = _fig12_runs({10: [15.0] * 3, 20: [21.0, 22.0, 23.0], 30: [14.0, 14.5, 15.0]})
-    _, status = b12._section_fig12(t, tmp_path)
+    _, status = b12._section_fig12(t, tmp_path, NO_P_MAX_N)
     caveat = status["fig12"][7]
     assert "within the seeds' scatter (Mann–Whitney p 0.1" in caveat and "3 runs each" in caveat
     assert "P itself" not in caveat
     # no fall: not reproduced, no caveat
     t = _fig12_runs({10: [15.0] * 3, 20: [16.0] * 3, 30: [17.0] * 3})
-    _, status = b12._section_fig12(t, tmp_path)
+    _, status = b12._section_fig12(t, tmp_path, NO_P_MAX_N)
     assert status["fig12"][4] == "*not reproduced*" and status["fig12"][7] == ""
+
+
+NO_P_MAX_N = pd.Series(dtype=float)
+
+
+def _fig8_runs(curves: dict[int, list[float]], arena: str = "asymmetric") -> pd.DataFrame:
+    """Fig. 8 runs by hand: per swarm size N, P of N_s = 1..N-1 (3 seeds each, P - 1, P, P + 1)."""
+    rows = [
+        {
+            "sweep": "fig8",
+            "run_id": f"{arena}-n{n}-k{k}-s{seed}",
+            "overrides": json.dumps({"swarm.0.count": n, "swarm.0.params.n_store": k, "arena": arena}),
+            "arena": arena,
+            "N": n,
+            "n_store": float(k),
+            "seed": seed,
+            "objects_collected": p + seed - 2,
+            "duration_min": 60.0,
+            "fidelity": "fast",
+        }
+        for n, ps in curves.items()
+        for k, p in enumerate(ps, 1)
+        for seed in (1, 2, 3)
+    ]
+    return pd.DataFrame(rows)
+
+
+def test_fig8_p_max_n_and_the_best_ratio_by_hand(tmp_path):
+    # N = 4: best N_s = 3 (R 0.75, within 1/4 of 0.67); N = 10: best N_s = 4 (R 0.40, beyond 0.1) and N_s = 7
+    # (R 0.7) the nearest to 0.67; N = 12: a tie of N_s = 8 and 9 goes to the fewer storers (R 0.67)
+    curve10 = [10.0, 20.0, 30.0, 100.0, 60.0, 40.0, 80.0, 50.0, 30.0]
+    curve12 = [10.0] * 7 + [90.0, 90.0, 50.0, 40.0]
+    t = _fig8_runs({4: [10.0, 40.0, 50.0], 10: curve10, 12: curve12})
+    med = b12.fig8(t)
+    row = med[(med.N == 10) & (med.n_store == 7)].iloc[0]
+    assert row["median"] == 80.0 and row.p_max_n == 100.0 and row.p_rel == 0.8 and row.R == 0.7
+    lines, status, p_max_n = b12._section_fig8(t, tmp_path)
+    assert p_max_n.to_dict() == {4: 50.0, 10: 100.0, 12: 90.0}
+    text = "\n".join(lines)
+    assert "| asymmetric | 10 | 4 | 0.40 | 0.67 | 100.0 | 0.80 (N_s = 7) | 3 |" in text
+    assert "| asymmetric | 12 | 8 | 0.67 | 0.67 | 90.0 | 1.00 (N_s = 8) | 3 |" in text
+    name, _, ours, _, verdict, crit, reason = status["fig8"]
+    assert ours.startswith("best R within max(0.1, 1/N) of the arena ratio at 2 of 3 swarm sizes run")
+    assert verdict == "*partly*" and "at best *partly*" in crit
+    assert reason.startswith("the best ratio lies elsewhere at asymmetric N = 10 (best R 0.40)")
+    assert (tmp_path / "fig8_fixed_allocations.png").stat().st_size > 1000
+    # every N of both arenas run and at the arena ratio: reproduced; one size off: partly
+    both = pd.concat(
+        _fig8_runs({n: [100.0 if k == round(r * n) else 50.0 for k in range(1, n)] for n in range(4, 31)}, a)
+        for a, r in (("asymmetric", 0.67), ("symmetric", 0.5))
+    )
+    assert b12._section_fig8(both, tmp_path)[1]["fig8"][4] == "*reproduced*"
+    off = both[~((both.arena == "symmetric") & (both.N == 20) & (both.n_store == 10))]
+    assert b12._section_fig8(off, tmp_path)[1]["fig8"][4] == "*partly*"
+    # Fig. 12 reads P_maxN: P / P_maxN at N = 4 (0.56) below its largest (0.9 at N = 10) holds
+    f12 = _fig12_runs({4: [7.0] * 3, 10: [9.0] * 3, 12: [6.0] * 3})
+    lines, status = b12._section_fig12(f12, tmp_path, p_max_n)
+    assert "| 4 | 28/28/28 | 7.00 | 0.56 | 0.1400 | 3 |" in lines
+    assert (
+        status["fig12"][4] == "*reproduced*"
+        and "P / P_maxN at the smallest N with a P_maxN (N = 4)" in status["fig12"][5]
+    )
+    # small swarms at their best allocation: the second check fails
+    f12 = _fig12_runs({4: [12.5] * 3, 10: [9.0] * 3, 12: [6.0] * 3})
+    assert b12._section_fig12(f12, tmp_path, p_max_n)[1]["fig12"][4] == "*partly*"
+
+
+def test_the_asymmetric_layout_nearer_the_papers_r_opt_is_named(tmp_path):
+    def res(r):
+        return {"r_opt": r, "r_opt_per_seed": np.full(20, r), "runs": _fig8_runs({18: [1.0] * 17})}
+
+    row = b12._layout_status(res(0.61), res(0.33))
+    assert row[4] == "–" and "R_opt 0.61" in row[2] and "R_opt 0.33" in row[2]
+    assert row[6].endswith("fits only the store side being the longer: the preset keeps that layout")
+    assert "median R_opt over 20 seeds is 0.33" in row[6]
+    row = b12._layout_status(res(0.40), res(0.65))
+    assert row[6].endswith("the preset should follow it")
 
 
 def _real_tables(runs: list[tuple[int, float, list[int]]], speeds: dict[float, list[float]]):

@@ -52,7 +52,9 @@ PAPER = {
     "real_objects": 40,
     "real": "2 harvesters / 2 storers after an initial period of frequent switches; 40 objects in 90 min",
 }
-ARENA_RATIO = {"symmetric": 0.5, "asymmetric": 0.67}
+ARENA_RATIO = {"symmetric": 0.5, "asymmetric": 0.67, "asymmetric-mirrored": 0.33}
+#: the text-literal asymmetric layout (3.0 m harvest side, 1.5 m store side; REPORT_NOTES)
+MIRRORED = "asymmetric-mirrored"
 #: the sweeps whose per-sample series the report needs (the curves and S_2min)
 SERIES_SWEEPS = (
     "fig11",
@@ -327,7 +329,7 @@ def _command(study: Path, name: str, t: pd.DataFrame, files: dict) -> str:
     used = sorted({p["name"] for p in points if "name" in p})
     if case_names and set(used) != set(case_names):
         args += [f"--case {json.dumps(c)}" for c in used]
-    case_keys = {k for c in data.get("cases", []) for k in c}
+    case_keys = {k for c in data.get("cases", []) for k in [*c, *c.get("grid", {})]}
     keys = sorted({k for p in points for k in p} - case_keys)
     for key in keys:
         values = sorted({json.dumps(p[key]) for p in points if key in p}, key=lambda v: (len(v), v))
@@ -366,9 +368,11 @@ def table1(t: pd.DataFrame) -> dict:
 def _section_table1(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict, dict]:
     sub = t[t.sweep == "table1"]
     lines = ["## Table 1 and Fig. 8: fixed allocations (N = 18)", ""]
+    mirrored, sub = sub[sub.arena == MIRRORED], sub[sub.arena != MIRRORED]
     if sub.empty:
         return lines + ["(not run: `swarm-mj sweep runs/brutschy2012/table1.toml`)", ""], {}, {}
     t1 = table1(sub)
+    shown = {**t1, **table1(mirrored)}  # the text-literal layout is shown beside the others, not used
     lines += [
         f"{_runs_note(sub)}: arenas × fixed N_s. R_opt and P_max18 per seed: the fixed allocation N_s / N with the "
         "most objects collected in that seed's runs, and its P; the quantiles are over seeds (the paper's over "
@@ -441,6 +445,12 @@ def _section_table1(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict, di
             f"median P_max18 within 5 % of {paper_p:g}",
             reason_p,
         )
+    if MIRRORED in shown:
+        res = shown[MIRRORED]
+        ax.plot(res["curve"].index / N, res["curve"].to_numpy() / res["p_max"], marker="o", ls="--", label=MIRRORED)
+        ax.axvline(ARENA_RATIO[MIRRORED], ls=":", color="0.5")
+        lines += _mirrored_rows(res)
+        status["t1_layout"] = _layout_status(t1.get("asymmetric"), res)
     ax.set_xlabel("allocation ratio R = N_s / N (fixed)")
     ax.set_ylabel("P / P_max18 (median over seeds)")
     ax.set_title("Fig. 8, the N = 18 row")
@@ -464,13 +474,60 @@ def _section_table1(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict, di
         "Figure `table1_fixed_allocations.png`: median P / P_max18 against the fixed ratio, the N = 18 row of "
         "Fig. 8 (dotted: the arena ratios). Median P per allocation:",
         "",
-        "| N_s | R | " + " | ".join(sorted(t1)) + " |",
-        "|---|---|" + "---|" * len(t1),
+        "| N_s | R | " + " | ".join(sorted(shown)) + " |",
+        "|---|---|" + "---|" * len(shown),
     ]
-    for n in sorted(set().union(*[set(r["curve"].index) for r in t1.values()])):
-        vals = " | ".join(f"{t1[a]['curve'][n]:.1f}" if n in t1[a]["curve"].index else "–" for a in sorted(t1))
+    for n in sorted(set().union(*[set(r["curve"].index) for r in shown.values()])):
+        vals = " | ".join(f"{shown[a]['curve'][n]:.1f}" if n in shown[a]["curve"].index else "–" for a in sorted(shown))
         lines.append(f"| {n:g} | {n / N:.2f} | {vals} |")
     return lines + [""], status, t1
+
+
+def _mirrored_rows(res: dict) -> list[str]:
+    """The text-literal asymmetric layout's row below the Table 1 table."""
+    qs = (0.01, 0.25, 0.5, 0.75, 0.99)
+    return [
+        f"| {MIRRORED} (the text's layout: 3.0 m harvest side, 1.5 m store side; arena ratio "
+        f"{ARENA_RATIO[MIRRORED]:.2f}) | {q(res['r_opt_per_seed'], qs)} | – | {q(res['p_max_per_seed'], qs, '{:.1f}')} "
+        f"| – | R = {res['curve_r_opt']:.2f}, P = {res['curve_p_max']:.1f} | "
+        f"{min(res['curve'].index):g}–{max(res['curve'].index):g} |",
+        "",
+        f"{MIRRORED}: {_runs_note(res['runs'], 'allocations')}.",
+    ]
+
+
+def _layout_status(ours: dict | None, text: dict) -> tuple:
+    """Which side of the asymmetric arena is the long one: the layout whose median R_opt is nearer
+    the paper's Table 1 (0.67) (issue 12: run the text-literal layout and let the data settle it)."""
+    paper = float(PAPER["table1"]["asymmetric"]["r_opt"].split("/")[2])
+    r_text = text["r_opt"]
+    ours_txt = "not run" if ours is None else f"{ours['r_opt']:.2f}"
+    found = f"store side 3.0 m (our `brutschy2012-asymmetric`): R_opt {ours_txt}; harvest side 3.0 m (the text's, "
+    found += f"`brutschy2012-{MIRRORED}`): R_opt {r_text:.2f}"
+    runs = _runs_note(text["runs"], "allocations")
+    if ours is None:
+        return ("Table 1, asymmetric: which side is long", f"R_opt {paper:.2f}", found, runs, "–", "", "")
+    ours_nearer = abs(ours["r_opt"] - paper) < abs(r_text - paper)
+    why = (
+        f"with the text's literal layout (harvest side 3.0 m, store side 1.5 m) the median R_opt over "
+        f"{_plural(len(text['r_opt_per_seed']), 'seeds')} is {r_text:.2f}, near its arena ratio e_s / (e_s + e_h) "
+        f"= {ARENA_RATIO[MIRRORED]:.2f}; with the store side the long one it is {ours['r_opt']:.2f}. "
+        + (
+            f"The paper's R_opt of {paper:.2f} (and R converging to 0.67 in its Fig. 13) fits only the store side "
+            "being the longer: the preset keeps that layout"
+            if ours_nearer
+            else f"The text's layout is the nearer to the paper's R_opt of {paper:.2f}: the preset should follow it"
+        )
+    )
+    return (
+        "Table 1, asymmetric: which side is long (ours: the text and Table 1 disagree)",
+        f"R_opt {paper:.2f} (median); the text: harvest side 3.0 m, store side 1.5 m",
+        found,
+        runs,
+        "–",
+        "the layout whose median R_opt is nearer the paper's is the paper's; the preset keeps the nearer",
+        why,
+    )
 
 
 def crossover(med: pd.DataFrame) -> float | None:
@@ -830,7 +887,92 @@ def _section_fig11(
     return lines, status
 
 
-def _section_fig12(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict]:
+def fig8(t: pd.DataFrame) -> pd.DataFrame:
+    """Brutschy 2012, Sect. 5.2.1 and Fig. 8: per arena, swarm size N and fixed N_s the median P
+    over seeds, P_maxN (the largest median P of that N's allocations) and P / P_maxN."""
+    med = t.groupby(["arena", "N", "n_store"]).objects_collected.agg(["median", "size"]).reset_index()
+    med["R"] = med.n_store / med.N
+    med["p_max_n"] = med.groupby(["arena", "N"])["median"].transform("max")
+    med["p_rel"] = med["median"] / med.p_max_n
+    return med
+
+
+def _section_fig8(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict, pd.Series]:
+    """Fig. 8 over the swarm sizes run; returns the lines, the status row and P_maxN of the
+    asymmetric arena by N (for Fig. 12's P / (N P_maxN))."""
+    sub = t[t.sweep == "fig8"]
+    lines = ["## Fig. 8: fixed allocations over the swarm size", ""]
+    if sub.empty:
+        return lines + ["(not run: `swarm-mj sweep runs/brutschy2012/fig8.toml`)", ""], {}, pd.Series(dtype=float)
+    med = fig8(sub)
+    best = med.loc[med.groupby(["arena", "N"])["median"].idxmax()]  # ties: the fewer storers
+    lines += [
+        f"{_runs_note(sub, 'allocations')}: every N_s = 1..N-1 of each N run, no switching, the robots starting in "
+        "the store area (as in Fig. 12). P_maxN: the largest median P over that N's allocations (the paper's "
+        "definition, Sect. 5.2.1). The best ratio should lie near the arena ratio at every N (the criterion "
+        "allows max(0.1, 1/N), one robot's share at small N).",
+        "",
+        "| arena | N | best N_s | best R | arena ratio | P_maxN | P / P_maxN at the allocation nearest the arena "
+        "ratio | seeds |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    held, failed = 0, []
+    for row in best.itertuples():
+        ratio = ARENA_RATIO[row.arena]
+        these = med[(med.arena == row.arena) & (med.N == row.N)]
+        near = these.iloc[int(np.argmin(np.abs(these.R.to_numpy() - ratio)))]
+        ok = abs(row.R - ratio) <= max(0.1, 1 / row.N) + 1e-9
+        held += ok
+        if not ok:
+            failed.append(f"{row.arena} N = {row.N} (best R {row.R:.2f})")
+        lines.append(
+            f"| {row.arena} | {row.N} | {row.n_store:g} | {row.R:.2f} | {ratio:.2f} | {row.p_max_n:.1f} | "
+            f"{near.p_rel:.2f} (N_s = {near.n_store:g}) | {int(these['size'].min())} |"
+        )
+    arenas = sorted(med.arena.unique())
+    fig, axes = plt.subplots(1, len(arenas), figsize=(5 * len(arenas), 4), squeeze=False)
+    for ax, arena in zip(axes[0], arenas, strict=True):
+        mine = med[med.arena == arena]
+        for n, row in mine.groupby("N"):
+            edges = np.append(row.n_store.to_numpy() - 0.5, row.n_store.max() + 0.5) / n
+            im = ax.pcolormesh(edges, [n - 0.5, n + 0.5], row.p_rel.to_numpy()[None, :], cmap="Greys", vmin=0, vmax=1)
+        ax.axvline(ARENA_RATIO[arena], color="tab:red", lw=1)
+        ax.set_xlim(0, 1)
+        ax.set_xlabel("allocation ratio R = N_s / N (fixed)")
+        ax.set_ylabel("N")
+        ax.set_title(f"Fig. 8, {arena}: median P / P_maxN")
+        plt.colorbar(im, ax=ax)
+    plots.save(fig, figures / "fig8_fixed_allocations.png")
+    run = set(zip(med.arena, med.N, strict=True))
+    design = {(a, n) for a in ("symmetric", "asymmetric") for n in range(4, 31)}
+    sizes = ", ".join(f"{a} N = {', '.join(str(n) for n in sorted(med[med.arena == a].N.unique()))}" for a in arenas)
+    complete = design <= run
+    verdict = _verdict(held, len(best)) if complete else ("*partly*" if held else "*not reproduced*")
+    reason = (f"the best ratio lies elsewhere at {'; '.join(failed)}" if failed else "") + (
+        "" if complete else f"{'; ' if failed else ''}only {sizes} of the paper's N = 4–30 in both arenas were run"
+    )
+    status = {
+        "fig8": (
+            "Fig. 8",
+            PAPER["fig8"],
+            f"best R within max(0.1, 1/N) of the arena ratio at {held} of {len(best)} swarm sizes run ("
+            + "; ".join(
+                f"{a}: " + ", ".join(f"N = {r.N} {r.R:.2f}" for r in best[best.arena == a].itertuples()) for a in arenas
+            )
+            + ")",
+            _runs_note(sub, "allocations"),
+            verdict,
+            "the best fixed ratio of the median curve within max(0.1, 1/N) of the arena ratio at every N run"
+            + ("" if complete else "; not every N of the paper's design was run, so at best *partly*"),
+            reason,
+        )
+    }
+    lines += ["", "Figure `fig8_fixed_allocations.png` (as the paper's Fig. 8; red: the arena ratio).", ""]
+    asym = best[best.arena == "asymmetric"].set_index("N").p_max_n
+    return lines, status, asym
+
+
+def _section_fig12(t: pd.DataFrame, figures: Path, p_max_n: pd.Series) -> tuple[list[str], dict]:
     sub = t[t.sweep == "fig12"]
     lines = ["## Fig. 12: swarm size", ""]
     if sub.empty:
@@ -838,19 +980,42 @@ def _section_fig12(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict]:
     g = sub.groupby("N").objects_collected
     med = g.median()
     per = med / med.index.to_numpy(float)
+    # where Fig. 8 gives P_maxN: the relative swarm performance P / P_maxN (Sect. 4.2) and Fig. 12b's
+    # individual relative performance P / (N P_maxN) as printed
+    p_rel = (med / p_max_n.reindex(med.index)).dropna()
+    rel = p_rel / p_rel.index.to_numpy(float)
+    relative = (
+        f"; and at N = {', '.join(str(n) for n in rel.index)} (where Fig. 8's runs give P_maxN, the best fixed "
+        "allocation of that N) the relative swarm performance P / P_maxN and Fig. 12b's individual relative "
+        "performance P / (N P_maxN) as printed. The latter is P / P_maxN over N, so it falls with N unless "
+        "P / P_maxN grows as fast as N: its fall is no test of interference, and the criterion reads the text's "
+        "two claims from P / N (falls at large N) and P / P_maxN (low in small swarms, which 'have difficulties "
+        "to attain the optimal allocation')"
+        if len(rel)
+        else " (P / P_maxN and Fig. 12b's P / (N P_maxN) need Fig. 8's P_maxN, not run)"
+    )
     lines += [
-        f"{_runs_note(sub, 'swarm sizes')}. Per-robot performance here is P / N (the paper's P / (N P_maxN) needs "
-        "the best fixed allocation of every N, not run).",
+        f"{_runs_note(sub, 'swarm sizes')}. Per-robot performance: P / N{relative}.",
         "",
-        "| N | P (25/50/75 %) | P / N (median) | runs |",
-        "|---|---|---|---|",
+        "| N | P (25/50/75 %) | P / N (median) | P / P_maxN | P / (N P_maxN) | runs |",
+        "|---|---|---|---|---|---|",
     ]
-    lines += [f"| {n} | {q(g.get_group(n), fmt='{:.0f}')} | {per[n]:.2f} | {g.get_group(n).size} |" for n in med.index]
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))
+    lines += [
+        f"| {n} | {q(g.get_group(n), fmt='{:.0f}')} | {per[n]:.2f} | "
+        + (f"{p_rel[n]:.2f} | {rel[n]:.4f}" if n in rel.index else "– | –")
+        + f" | {g.get_group(n).size} |"
+        for n in med.index
+    ]
+    fig, axes = plt.subplots(1, 3, figsize=(14, 3.5))
     axes[0].plot(med.index, med.to_numpy(), marker="o")
     axes[0].set_ylabel("P (median)")
     axes[1].plot(per.index, per.to_numpy(), marker="o")
     axes[1].set_ylabel("P / N (median)")
+    axes[2].plot(rel.index, rel.to_numpy(), marker="o", label="P / (N P_maxN)")
+    axes[2].set_ylabel("P / (N P_maxN) (median P)")
+    twin = axes[2].twinx()
+    twin.plot(p_rel.index, p_rel.to_numpy(), marker="s", color="tab:orange", label="P / P_maxN")
+    twin.set_ylabel("P / P_maxN", color="tab:orange")
     for ax in axes:
         ax.set_xlabel("N")
         ax.axvline(18, color="0.7")
@@ -883,14 +1048,25 @@ def _section_fig12(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict]:
                 "interference)"
             )
         caveat = "; ".join(notes)
+    ours = f"P / N peaks at N = {peak} ({per.max():.2f}), {per.iloc[-1]:.2f} at N = {per.index.max()}"
+    checks, crit = [falls], "median P / N at the largest N below its peak at a smaller N"
+    if len(p_rel) > 1:
+        checks.append(p_rel.iloc[0] < p_rel.max())
+        ours += (
+            f"; P / P_maxN at N = {', '.join(str(n) for n in p_rel.index)}: "
+            + ", ".join(f"{v:.2f}" for v in p_rel)
+            + "; P / (N P_maxN): "
+            + ", ".join(f"{v:.4f}" for v in rel)
+        )
+        crit += f"; P / P_maxN at the smallest N with a P_maxN (N = {p_rel.index[0]}) below its largest"
     status = {
         "fig12": (
             "Fig. 12: swarm size",
             PAPER["fig12"],
-            f"P / N peaks at N = {peak} ({per.max():.2f}), {per.iloc[-1]:.2f} at N = {per.index.max()}",
-            _runs_note(sub, "swarm sizes"),
-            _verdict(int(falls), 1),
-            "median P / N at the largest N below its peak at a smaller N",
+            ours,
+            _runs_note(sub, "swarm sizes") + (f"; P_maxN: `fig8` at {len(rel)} sizes" if len(rel) else ""),
+            _verdict(sum(checks), len(checks)),
+            crit,
             "",
             caveat,
         )
@@ -1717,13 +1893,14 @@ REASONS = {
     "harvesters instead (first_role = harvest, the numbers after the default's in this row, and the first-role "
     "section) the swarm stays below R_opt for long with m = 50 and P/P_max18 and the MAE come near the paper's; "
     "started half and half at random the swarm begins near R_opt, P stays high and only the MAE grows",
-    "fig12": "few seeds per N, and P / N rather than P / (N P_maxN)",
+    "fig12": "few seeds per N (the paper ran 100)",
 }
 STATUS_ORDER = [
     ("t1_asymmetric_r", "Table 1, asymmetric: R_opt"),
     ("t1_asymmetric_p", "Table 1, asymmetric: P_max18"),
     ("t1_symmetric_r", "Table 1, symmetric: R_opt"),
     ("t1_symmetric_p", "Table 1, symmetric: P_max18"),
+    ("t1_layout", "Table 1, asymmetric: which side is long (ours: the text and Table 1 disagree)"),
     ("fig8", "Fig. 8"),
     ("fig9", "Fig. 9: crossover"),
     ("fig10", "Fig. 10: m × k"),
@@ -1792,12 +1969,15 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
     # the asymmetric arena's R_opt and P_max18 for Figs. 11 and 13: ours from Table 1 where it was run
     asym = t1.get("asymmetric", {})
     r_opt, p_max = asym.get("r_opt", ARENA_RATIO["asymmetric"]), asym.get("p_max") or None
+    fig8_lines, st_fig8, p_max_n = _section_fig8(t, figures)
+    st_t1 = {k: v for k, v in st_t1.items() if k != "fig8" or not st_fig8}  # Fig. 8's own runs, where run
     sections = [
         (t1_lines, st_t1),
+        (fig8_lines, st_fig8),
         _section_fig9(t, figures),
         _section_fig10(t, figures, t1),
         _section_fig11(t, series, figures, r_opt, p_max),
-        _section_fig12(t, figures),
+        _section_fig12(t, figures, p_max_n),
         _section_fig13(t, series, figures, p_max),
         _section_first_role(t, series, r_opt, p_max),
         _section_readings(t, series, r_opt, p_max),
