@@ -153,8 +153,8 @@ def load_sweep(
     data = read_toml(path)
     if repetitions is not None:
         data["repetitions"] = repetitions
-    grid_overrides = list(grid)
-    for assignment in grid_overrides:
+    replaced = set()  # the --grid keys: they win over a case's own grid too
+    for assignment in grid:
         key, sep, text = assignment.partition("=")
         try:
             values = tomllib.loads(f"v = {text}")["v"] if sep else None
@@ -163,6 +163,7 @@ def load_sweep(
         if not isinstance(values, list):
             raise SweepError(f"--grid {assignment!r}: expected key=[value, ...]")
         data.setdefault("grid", {})[key.strip()] = values
+        replaced.add(key.strip())
     unknown = set(data) - SWEEP_KEYS
     for key in sorted(unknown):
         close = difflib.get_close_matches(key, SWEEP_KEYS, n=1)
@@ -199,6 +200,15 @@ def load_sweep(
     cases = data.get("cases", [{}]) or [{}]
     if not isinstance(cases, list) or not all(isinstance(c, dict) for c in cases):
         raise SweepError(f"sweep {path}: cases = {cases!r} must be a list of tables ([[cases]])")
+    for i, case in enumerate(cases):  # every case, selected or not, with its index in the file
+        own = case.get("grid", {})
+        _check_grid(path, f"cases.{i}.grid", own, base_config, base_path)
+        for key in case:
+            if key not in ("name", "grid") and not _key_exists(base_config, key):
+                raise SweepError(f"sweep {path}: cases.{i} key {key!r} does not exist in the scenario {base_path.name}")
+        both = sorted(set(own) & set(case))
+        if both:
+            raise SweepError(f"sweep {path}: cases.{i} key {both[0]!r} is both a value of the case and in its grid")
     if only_cases:
         names = [c.get("name") for c in cases]
         missing = [n for n in only_cases if n not in names]
@@ -206,16 +216,10 @@ def load_sweep(
             shown = ", ".join(repr(n) for n in names if n is not None) or "none"
             raise SweepError(f"sweep {path}: --case {missing[0]!r} is not a case of the file (cases: {shown})")
         cases = [c for c in cases if c.get("name") in only_cases]
-    replaced = {a.partition("=")[0].strip() for a in grid_overrides}  # --grid wins over a case's grid
     points, case_keys = [], []
-    for i, case in enumerate(cases):
-        own = case.get("grid", {})
-        _check_grid(path, f"cases.{i}.grid", own, base_config, base_path)
+    for case in cases:
         fixed = {k: v for k, v in case.items() if k != "grid"}
-        for key in fixed:
-            if key != "name" and not _key_exists(base_config, key):
-                raise SweepError(f"sweep {path}: cases.{i} key {key!r} does not exist in the scenario {base_path.name}")
-        case_grid = {**grid, **{k: v for k, v in own.items() if k not in replaced}}
+        case_grid = {**grid, **{k: v for k, v in case.get("grid", {}).items() if k not in replaced}}
         for combo in itertools.product(*case_grid.values()):
             points.append({**fixed, **dict(zip(case_grid, combo, strict=True))})
         case_keys += [k for k in [*fixed, *case_grid] if k not in grid]

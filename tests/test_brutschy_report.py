@@ -275,6 +275,7 @@ def _fig12_runs(per_robot: dict[int, list[float]]) -> pd.DataFrame:
             "seed": seed,
             "objects_collected": v * n,
             "duration_min": 60.0,
+            "start_zone": "store",
             "fidelity": "fast",
         }
         for n, values in per_robot.items()
@@ -303,7 +304,7 @@ def test_fig12_caveats_by_hand(tmp_path):
     assert status["fig12"][4] == "*not reproduced*" and status["fig12"][7] == ""
 
 
-NO_P_MAX_N = pd.Series(dtype=float)
+NO_P_MAX_N: dict = {}
 
 
 def _fig8_runs(curves: dict[int, list[float]], arena: str = "asymmetric") -> pd.DataFrame:
@@ -312,13 +313,18 @@ def _fig8_runs(curves: dict[int, list[float]], arena: str = "asymmetric") -> pd.
         {
             "sweep": "fig8",
             "run_id": f"{arena}-n{n}-k{k}-s{seed}",
-            "overrides": json.dumps({"swarm.0.count": n, "swarm.0.params.n_store": k, "arena": arena}),
+            "overrides": json.dumps(
+                {"name": f"N = {n}", "swarm.0.count": n, "swarm.0.params.n_store": k}
+                | {"arena.preset": f"brutschy2012-{arena}", "swarm.0.controller": "fixed_allocation"}
+                | {"swarm.0.start_zone": "store"}
+            ),
             "arena": arena,
             "N": n,
             "n_store": float(k),
             "seed": seed,
             "objects_collected": p + seed - 2,
             "duration_min": 60.0,
+            "start_zone": "store",
             "fidelity": "fast",
         }
         for n, ps in curves.items()
@@ -334,14 +340,15 @@ def test_fig8_p_max_n_and_the_best_ratio_by_hand(tmp_path):
     curve10 = [10.0, 20.0, 30.0, 100.0, 60.0, 40.0, 80.0, 50.0, 30.0]
     curve12 = [10.0] * 7 + [90.0, 90.0, 50.0, 40.0]
     t = _fig8_runs({4: [10.0, 40.0, 50.0], 10: curve10, 12: curve12})
-    med = b12.fig8(t)
-    row = med[(med.N == 10) & (med.n_store == 7)].iloc[0]
-    assert row["median"] == 80.0 and row.p_max_n == 100.0 and row.p_rel == 0.8 and row.R == 0.7
+    cells, sizes = b12.fig8(t)
+    row = cells[(cells.N == 10) & (cells.n_store == 7)].iloc[0]
+    assert row["median"] == 80.0 and row.p_rel == 0.8 and row.R == 0.7 and row.seeds == 3
+    assert sizes.set_index("N").p_max_n.to_dict() == {4: 50.0, 10: 100.0, 12: 90.0} and sizes.complete.all()
     lines, status, p_max_n = b12._section_fig8(t, tmp_path)
-    assert p_max_n.to_dict() == {4: 50.0, 10: 100.0, 12: 90.0}
+    assert p_max_n == {("store", 60.0, 4): 50.0, ("store", 60.0, 10): 100.0, ("store", 60.0, 12): 90.0}
     text = "\n".join(lines)
-    assert "| asymmetric | 10 | 4 | 0.40 | 0.67 | 100.0 | 0.80 (N_s = 7) | 3 |" in text
-    assert "| asymmetric | 12 | 8 | 0.67 | 0.67 | 90.0 | 1.00 (N_s = 8) | 3 |" in text
+    assert "| asymmetric | 10 | all | 4 | 0.40 | 0.67 | 100.0 | 0.80 (N_s = 7) | 3 |" in text
+    assert "| asymmetric | 12 | all | 8 | 0.67 | 0.67 | 90.0 | 1.00 (N_s = 8) | 3 |" in text
     name, _, ours, _, verdict, crit, reason = status["fig8"]
     assert ours.startswith("best R within max(0.1, 1/N) of the arena ratio at 2 of 3 swarm sizes run")
     assert verdict == "*partly*" and "at best *partly*" in crit
@@ -355,7 +362,21 @@ def test_fig8_p_max_n_and_the_best_ratio_by_hand(tmp_path):
     assert b12._section_fig8(both, tmp_path)[1]["fig8"][4] == "*reproduced*"
     off = both[~((both.arena == "symmetric") & (both.N == 20) & (both.n_store == 10))]
     assert b12._section_fig8(off, tmp_path)[1]["fig8"][4] == "*partly*"
-    # Fig. 12 reads P_maxN: P / P_maxN at N = 4 (0.56) below its largest (0.9 at N = 10) holds
+    # the command that makes these runs: the cases run, the arena, and a reduced N_s where it was reduced
+    files = b12._sweep_files(STUDY)
+    base = "swarm-mj sweep runs/brutschy2012/fig8.toml --out OUT/fig8 --repetitions 3"
+    cases = '--case "N = 4" --case "N = 10" --case "N = 12"'
+    arena = """--grid 'arena.preset=["brutschy2012-asymmetric"]'"""
+    assert b12._command(STUDY, "fig8", t, files) == f"{base} {cases} {arena}"
+    few = t[t.n_store.isin([1.0, 2.0]) & (t.seed > 1)]
+    reduced = f"{base.replace('--repetitions 3', '--seeds 2-3')} {cases} {arena} --grid 'swarm.0.params.n_store=[1, 2]'"
+    assert b12._command(STUDY, "fig8", few, files) == reduced
+    # an N whose N_s were not all run gives no P_maxN to Fig. 12
+    assert b12._section_fig8(t[(t.N != 10) | (t.n_store > 1)], tmp_path)[2].keys() == {
+        ("store", 60.0, 4),
+        ("store", 60.0, 12),
+    }
+    # Fig. 12 reads P_maxN: P / P_maxN at N = 4 (0.56) below its median over N = 4, 10, 12 (0.8) holds
     f12 = _fig12_runs({4: [7.0] * 3, 10: [9.0] * 3, 12: [6.0] * 3})
     lines, status = b12._section_fig12(f12, tmp_path, p_max_n)
     assert "| 4 | 28/28/28 | 7.00 | 0.56 | 0.1400 | 3 |" in lines

@@ -328,7 +328,15 @@ def test_a_case_grid_is_crossed_with_that_case_only(tmp_path):
         ),
         ('[[cases]]\nname = "a"\n[cases.grid]\n"run.duration" = []\n', "cases.0.grid.run.duration = [] must be"),
         ('[[cases]]\nname = "a"\ngrid = 3\n', "cases.0.grid must be a table"),
+        (
+            '[[cases]]\nname = "a"\n"run.duration" = 2\n[cases.grid]\n"run.duration" = [3, 4]\n',
+            "cases.0 key 'run.duration' is both a value of the case and in its grid",
+        ),
     ]:
         bad.write_text('base = "tiny.toml"\n' + text)
         with pytest.raises(SweepError, match=message.replace("[", r"\[").replace(".", r"\.")):
             load_sweep(bad)
+    # a bad case is named by its index in the file, whichever cases are selected
+    bad.write_text('base = "tiny.toml"\n[[cases]]\nname = "a"\n[[cases]]\nname = "b"\n[cases.grid]\n"run.x" = [1]\n')
+    with pytest.raises(SweepError, match=r"cases\.1\.grid key 'run\.x'"):
+        load_sweep(bad, only_cases=["a"])

@@ -41,6 +41,7 @@ PAPER = {
     },
     "p_max_median": {"symmetric": 397.0, "asymmetric": 386.0},
     "fig8": "the best fixed allocation ratio lies at the arena ratio (0.5 symmetric, 0.67 asymmetric)",
+    "fig8_sizes": range(4, 31),  # N of Sect. 5.2.1's exhaustive search (each with N_s = 1..N-1)
     "fig9_crossover": 22.0,
     "fig11": {
         0: {"p_rel": (0.79, 0.81, 0.82), "mae": (0.103, 0.109, 0.118)},
@@ -320,7 +321,8 @@ def _command(study: Path, name: str, t: pd.DataFrame, files: dict) -> str:
     seeds = sorted(t.seed.unique())
     reps = data.get("repetitions", 1)
     if seeds != list(range(1, len(seeds) + 1)):
-        args.append(f"(seeds {_seeds(seeds)})")
+        contiguous = seeds == list(range(seeds[0], seeds[-1] + 1))
+        args.append(f"--seeds {seeds[0]}-{seeds[-1]}" if contiguous else f"--seeds {','.join(map(str, seeds))}")
     elif len(seeds) != reps:
         args.append(f"--repetitions {len(seeds)}")
     points = [json.loads(o) for o in t.overrides.unique()]
@@ -328,13 +330,15 @@ def _command(study: Path, name: str, t: pd.DataFrame, files: dict) -> str:
     case_names = [c.get("name") for c in data.get("cases", [])]
     used = sorted({p["name"] for p in points if "name" in p})
     if case_names and set(used) != set(case_names):
-        args += [f"--case {json.dumps(c)}" for c in used]
-    case_keys = {k for c in data.get("cases", []) for k in [*c, *c.get("grid", {})]}
-    keys = sorted({k for p in points for k in p} - case_keys)
+        args += [f"--case {json.dumps(c)}" for c in case_names if c in used]  # in the file's order
+    cases = [c for c in data.get("cases", []) if not used or c.get("name") in used]
+    keys = sorted({k for p in points for k in p} - {k for c in data.get("cases", []) for k in c})
     for key in keys:
         values = sorted({json.dumps(p[key]) for p in points if key in p}, key=lambda v: (len(v), v))
         values = sorted(values, key=lambda v: json.loads(v) if v[:1] not in '"tf' else v)
-        if set(values) != {json.dumps(v) for v in grid.get(key, [])}:
+        # the file's values: its grid's, or those of the run cases' own grids
+        planned = grid.get(key) if key in grid else [v for c in cases for v in c.get("grid", {}).get(key, [])]
+        if set(values) != {json.dumps(v) for v in planned}:
             args.append(f"--grid '{key}=[{', '.join(values)}]'")
     return " ".join(args)
 
@@ -342,27 +346,38 @@ def _command(study: Path, name: str, t: pd.DataFrame, files: dict) -> str:
 # --- the sections --------------------------------------------------------------------------------
 
 
+def fixed_allocations(runs: pd.DataFrame) -> dict:
+    """Brutschy 2012, Sect. 5.2.1 (Table 1, Fig. 8): the fixed-allocation runs of one arena and
+    swarm size N. Per seed the best allocation (the most objects collected, ties to the fewer
+    storers), its R_opt = N_s / N and P_max; their medians (Table 1's R_opt and P_maxN); and the
+    median P curve over N_s with its optimum."""
+    runs = runs[np.isfinite(runs.objects_collected.to_numpy(float))].sort_values(["seed", "n_store"])
+    n = float(runs.N.iloc[0]) if len(runs) else np.nan
+    best = runs.loc[runs.groupby("seed").objects_collected.idxmax()]
+    curve = runs.groupby("n_store").objects_collected.median()
+    r = best.n_store.to_numpy(float) / n
+    p = best.objects_collected.to_numpy(float)
+    return {
+        "r_opt_per_seed": r,
+        "p_max_per_seed": p,
+        "r_opt": float(np.median(r)) if len(r) else np.nan,
+        "p_max": float(np.median(p)) if len(p) else np.nan,
+        "curve": curve,
+        "curve_r_opt": float(curve.idxmax()) / n if len(curve) else np.nan,
+        "curve_p_max": float(curve.max()) if len(curve) else np.nan,
+        "runs": runs,
+    }
+
+
 def table1(t: pd.DataFrame) -> dict:
-    """Per arena: R_opt and P_max18 per seed (the best fixed allocation of that seed, ties to the
-    fewer storers), their medians, and the median P curve over N_s."""
-    out = {}
-    for arena, runs in t.groupby("arena"):
-        runs = runs.sort_values(["seed", "n_store"])
-        best = runs.loc[runs.groupby("seed").objects_collected.idxmax()]
-        curve = runs.groupby("n_store").objects_collected.median()
-        r = best.n_store.to_numpy(float) / N
-        p = best.objects_collected.to_numpy(float)
-        out[arena] = {
-            "r_opt_per_seed": r,
-            "p_max_per_seed": p,
-            "r_opt": float(np.median(r)),
-            "p_max": float(np.median(p)),
-            "curve": curve,
-            "curve_r_opt": float(curve.idxmax()) / N,
-            "curve_p_max": float(curve.max()),
-            "runs": runs,
-        }
-    return out
+    """Per arena (N = 18): ``fixed_allocations``."""
+    return {arena: fixed_allocations(runs) for arena, runs in t.groupby("arena")}
+
+
+def _near_ratio(r: float, ratio: float, n: int) -> bool:
+    """Fig. 8's criterion: a best ratio within max(0.1, 1/N) of the arena ratio (one robot's share
+    at small N)."""
+    return abs(r - ratio) <= max(0.1, 1 / n) + 1e-9
 
 
 def _section_table1(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict, dict]:
@@ -447,7 +462,8 @@ def _section_table1(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict, di
         )
     if MIRRORED in shown:
         res = shown[MIRRORED]
-        ax.plot(res["curve"].index / N, res["curve"].to_numpy() / res["p_max"], marker="o", ls="--", label=MIRRORED)
+        scale = 1 / res["p_max"] if res["p_max"] > 0 else np.nan
+        ax.plot(res["curve"].index / N, res["curve"].to_numpy() * scale, marker="o", ls="--", label=MIRRORED)
         ax.axvline(ARENA_RATIO[MIRRORED], ls=":", color="0.5")
         lines += _mirrored_rows(res)
         status["t1_layout"] = _layout_status(t1.get("asymmetric"), res)
@@ -456,7 +472,7 @@ def _section_table1(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict, di
     ax.set_title("Fig. 8, the N = 18 row")
     ax.legend()
     plots.save(fig, figures / "table1_fixed_allocations.png")
-    held = sum(abs(t1[a]["curve_r_opt"] - ARENA_RATIO[a]) <= 0.1 for a in t1)
+    held = sum(_near_ratio(t1[a]["curve_r_opt"], ARENA_RATIO[a], N) for a in t1)
     detail = ", ".join(f"{a} {t1[a]['curve_r_opt']:.2f}" for a in sorted(t1))
     status["fig8"] = (
         "Fig. 8 (N = 18 row only)",
@@ -887,53 +903,74 @@ def _section_fig11(
     return lines, status
 
 
-def fig8(t: pd.DataFrame) -> pd.DataFrame:
-    """Brutschy 2012, Sect. 5.2.1 and Fig. 8: per arena, swarm size N and fixed N_s the median P
-    over seeds, P_maxN (the largest median P of that N's allocations) and P / P_maxN."""
-    med = t.groupby(["arena", "N", "n_store"]).objects_collected.agg(["median", "size"]).reset_index()
-    med["R"] = med.n_store / med.N
-    med["p_max_n"] = med.groupby(["arena", "N"])["median"].transform("max")
-    med["p_rel"] = med["median"] / med.p_max_n
-    return med
+def fig8(t: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Brutschy 2012, Sect. 5.2.1 and Fig. 8, per arena, start zone, run length and swarm size N
+    (``fixed_allocations``): ``cells``, per N_s the median P over seeds, R = N_s / N and the median
+    P / P_maxN; ``sizes``, per N the best N_s of the median curve, P_maxN (the median over seeds
+    of each seed's best, as Table 1's P_max18) and whether every N_s = 1..N-1 was run."""
+    group = ["arena", "start_zone", "duration_min", "N"]
+    cells, sizes = [], []
+    for key, runs in t.groupby(group):
+        res = fixed_allocations(runs)
+        if not len(res["curve"]):
+            continue
+        n = int(key[3])
+        seeds = runs.groupby("n_store").objects_collected.count()
+        cell = pd.DataFrame({"n_store": res["curve"].index, "median": res["curve"].to_numpy(), "seeds": seeds})
+        cell[group] = key
+        cell["R"] = cell.n_store / n
+        cell["p_rel"] = cell["median"] / res["p_max"] if res["p_max"] > 0 else np.nan
+        cells.append(cell.reset_index(drop=True))
+        best = float(res["curve"].idxmax())
+        complete = set(res["curve"].index) == set(range(1, n))
+        sizes.append(dict(zip(group, key, strict=True)) | {"best_n_store": best, "best_R": best / n})
+        sizes[-1] |= {"p_max_n": res["p_max"], "complete": complete, "seeds": int(seeds.min())}
+    return (pd.concat(cells, ignore_index=True) if cells else pd.DataFrame()), pd.DataFrame(sizes)
 
 
-def _section_fig8(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict, pd.Series]:
+def _section_fig8(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict, dict]:
     """Fig. 8 over the swarm sizes run; returns the lines, the status row and P_maxN of the
-    asymmetric arena by N (for Fig. 12's P / (N P_maxN))."""
-    sub = t[t.sweep == "fig8"]
+    asymmetric arena where every N_s of that N was run, by (start zone, minutes, N), for Fig. 12."""
+    sub = t[(t.sweep == "fig8") & t.arena.isin(list(ARENA_RATIO))]
     lines = ["## Fig. 8: fixed allocations over the swarm size", ""]
-    if sub.empty:
-        return lines + ["(not run: `swarm-mj sweep runs/brutschy2012/fig8.toml`)", ""], {}, pd.Series(dtype=float)
-    med = fig8(sub)
-    best = med.loc[med.groupby(["arena", "N"])["median"].idxmax()]  # ties: the fewer storers
+    cells, sizes = fig8(sub)
+    if sizes.empty:
+        return lines + ["(not run: `swarm-mj sweep runs/brutschy2012/fig8.toml`)", ""], {}, {}
     lines += [
-        f"{_runs_note(sub, 'allocations')}: every N_s = 1..N-1 of each N run, no switching, the robots starting in "
-        "the store area (as in Fig. 12). P_maxN: the largest median P over that N's allocations (the paper's "
-        "definition, Sect. 5.2.1). The best ratio should lie near the arena ratio at every N (the criterion "
-        "allows max(0.1, 1/N), one robot's share at small N).",
+        f"{_runs_note(sub, 'allocations')}: the fixed allocations N_s of each N run, no switching, the robots "
+        "starting in the store area (as in Fig. 12). P_maxN: the median over seeds of each seed's best "
+        "allocation (as Table 1's P_max18); the best N_s is the optimum of the median curve. The best ratio "
+        "should lie near the arena ratio at every N (the criterion allows max(0.1, 1/N), one robot's share at "
+        "small N).",
         "",
-        "| arena | N | best N_s | best R | arena ratio | P_maxN | P / P_maxN at the allocation nearest the arena "
-        "ratio | seeds |",
-        "|---|---|---|---|---|---|---|---|",
+        "| arena | N | N_s run | best N_s | best R | arena ratio | P_maxN | P / P_maxN at the allocation nearest "
+        "the arena ratio | seeds |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
+    group = ["arena", "start_zone", "duration_min", "N"]
     held, failed = 0, []
-    for row in best.itertuples():
+    for row in sizes.itertuples():
         ratio = ARENA_RATIO[row.arena]
-        these = med[(med.arena == row.arena) & (med.N == row.N)]
+        these = cells[(cells[group] == pd.Series(row._asdict())[group]).all(axis=1)]
         near = these.iloc[int(np.argmin(np.abs(these.R.to_numpy() - ratio)))]
-        ok = abs(row.R - ratio) <= max(0.1, 1 / row.N) + 1e-9
+        ok = _near_ratio(row.best_R, ratio, row.N)
         held += ok
         if not ok:
-            failed.append(f"{row.arena} N = {row.N} (best R {row.R:.2f})")
-        lines.append(
-            f"| {row.arena} | {row.N} | {row.n_store:g} | {row.R:.2f} | {ratio:.2f} | {row.p_max_n:.1f} | "
-            f"{near.p_rel:.2f} (N_s = {near.n_store:g}) | {int(these['size'].min())} |"
+            failed.append(f"{row.arena} N = {row.N} (best R {row.best_R:.2f})")
+        ns = these.n_store
+        run = (
+            "all"
+            if row.complete
+            else f"{ns.min():g}–{ns.max():g}" + ("" if len(ns) == ns.max() - ns.min() + 1 else " (some)")
         )
-    arenas = sorted(med.arena.unique())
+        lines.append(
+            f"| {row.arena} | {row.N} | {run} | {row.best_n_store:g} | {row.best_R:.2f} | {ratio:.2f} | "
+            f"{row.p_max_n:.1f} | {near.p_rel:.2f} (N_s = {near.n_store:g}) | {row.seeds} |"
+        )
+    arenas = sorted(sizes.arena.unique())
     fig, axes = plt.subplots(1, len(arenas), figsize=(5 * len(arenas), 4), squeeze=False)
     for ax, arena in zip(axes[0], arenas, strict=True):
-        mine = med[med.arena == arena]
-        for n, row in mine.groupby("N"):
+        for n, row in cells[cells.arena == arena].groupby("N"):
             edges = np.append(row.n_store.to_numpy() - 0.5, row.n_store.max() + 0.5) / n
             im = ax.pcolormesh(edges, [n - 0.5, n + 0.5], row.p_rel.to_numpy()[None, :], cmap="Greys", vmin=0, vmax=1)
         ax.axvline(ARENA_RATIO[arena], color="tab:red", lw=1)
@@ -943,23 +980,22 @@ def _section_fig8(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict, pd.S
         ax.set_title(f"Fig. 8, {arena}: median P / P_maxN")
         plt.colorbar(im, ax=ax)
     plots.save(fig, figures / "fig8_fixed_allocations.png")
-    run = set(zip(med.arena, med.N, strict=True))
-    design = {(a, n) for a in ("symmetric", "asymmetric") for n in range(4, 31)}
-    sizes = ", ".join(f"{a} N = {', '.join(str(n) for n in sorted(med[med.arena == a].N.unique()))}" for a in arenas)
-    complete = design <= run
-    verdict = _verdict(held, len(best)) if complete else ("*partly*" if held else "*not reproduced*")
-    reason = (f"the best ratio lies elsewhere at {'; '.join(failed)}" if failed else "") + (
-        "" if complete else f"{'; ' if failed else ''}only {sizes} of the paper's N = 4–30 in both arenas were run"
+    done = {(r.arena, r.N) for r in sizes.itertuples() if r.complete}
+    complete = {(a, n) for a in ("symmetric", "asymmetric") for n in PAPER["fig8_sizes"]} <= done
+    verdict = _verdict(held, len(sizes)) if complete else ("*partly*" if held else "*not reproduced*")
+    ran = "; ".join(f"{a} N = {', '.join(str(n) for n in sizes[sizes.arena == a].N)}" for a in arenas)
+    reason = "; ".join(
+        ([f"the best ratio lies elsewhere at {'; '.join(failed)}"] if failed else [])
+        + ([] if complete else [f"only {ran} of the paper's N = 4–30 in both arenas were run"])
+    )
+    best = "; ".join(
+        f"{a}: " + ", ".join(f"N = {r.N} {r.best_R:.2f}" for r in sizes[sizes.arena == a].itertuples()) for a in arenas
     )
     status = {
         "fig8": (
             "Fig. 8",
             PAPER["fig8"],
-            f"best R within max(0.1, 1/N) of the arena ratio at {held} of {len(best)} swarm sizes run ("
-            + "; ".join(
-                f"{a}: " + ", ".join(f"N = {r.N} {r.R:.2f}" for r in best[best.arena == a].itertuples()) for a in arenas
-            )
-            + ")",
+            f"best R within max(0.1, 1/N) of the arena ratio at {held} of {len(sizes)} swarm sizes run ({best})",
             _runs_note(sub, "allocations"),
             verdict,
             "the best fixed ratio of the median curve within max(0.1, 1/N) of the arena ratio at every N run"
@@ -968,11 +1004,11 @@ def _section_fig8(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict, pd.S
         )
     }
     lines += ["", "Figure `fig8_fixed_allocations.png` (as the paper's Fig. 8; red: the arena ratio).", ""]
-    asym = best[best.arena == "asymmetric"].set_index("N").p_max_n
-    return lines, status, asym
+    asym = sizes[(sizes.arena == "asymmetric") & sizes.complete]
+    return lines, status, {(r.start_zone, r.duration_min, r.N): r.p_max_n for r in asym.itertuples()}
 
 
-def _section_fig12(t: pd.DataFrame, figures: Path, p_max_n: pd.Series) -> tuple[list[str], dict]:
+def _section_fig12(t: pd.DataFrame, figures: Path, p_max_n: dict) -> tuple[list[str], dict]:
     sub = t[t.sweep == "fig12"]
     lines = ["## Fig. 12: swarm size", ""]
     if sub.empty:
@@ -982,7 +1018,9 @@ def _section_fig12(t: pd.DataFrame, figures: Path, p_max_n: pd.Series) -> tuple[
     per = med / med.index.to_numpy(float)
     # where Fig. 8 gives P_maxN: the relative swarm performance P / P_maxN (Sect. 4.2) and Fig. 12b's
     # individual relative performance P / (N P_maxN) as printed
-    p_rel = (med / p_max_n.reindex(med.index)).dropna()
+    same = sub.groupby("N")[["start_zone", "duration_min"]].agg(lambda x: x.iloc[0] if x.nunique() == 1 else None)
+    p_max = pd.Series({n: p_max_n.get((z, d, n), np.nan) for n, (z, d) in same.iterrows()}, dtype=float)
+    p_rel = (med / p_max.reindex(med.index)).dropna()
     rel = p_rel / p_rel.index.to_numpy(float)
     relative = (
         f"; and at N = {', '.join(str(n) for n in rel.index)} (where Fig. 8's runs give P_maxN, the best fixed "
@@ -1051,14 +1089,17 @@ def _section_fig12(t: pd.DataFrame, figures: Path, p_max_n: pd.Series) -> tuple[
     ours = f"P / N peaks at N = {peak} ({per.max():.2f}), {per.iloc[-1]:.2f} at N = {per.index.max()}"
     checks, crit = [falls], "median P / N at the largest N below its peak at a smaller N"
     if len(p_rel) > 1:
-        checks.append(p_rel.iloc[0] < p_rel.max())
+        checks.append(p_rel.iloc[0] < p_rel.median())
         ours += (
             f"; P / P_maxN at N = {', '.join(str(n) for n in p_rel.index)}: "
             + ", ".join(f"{v:.2f}" for v in p_rel)
             + "; P / (N P_maxN): "
             + ", ".join(f"{v:.4f}" for v in rel)
         )
-        crit += f"; P / P_maxN at the smallest N with a P_maxN (N = {p_rel.index[0]}) below its largest"
+        crit += (
+            f"; P / P_maxN at the smallest N with a P_maxN (N = {p_rel.index[0]}) below its median over those N "
+            "(our reading of Fig. 12b's low performance of small swarms)"
+        )
     status = {
         "fig12": (
             "Fig. 12: swarm size",
