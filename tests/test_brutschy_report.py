@@ -175,10 +175,11 @@ def test_first_role_section_names_the_closest_reading_and_keeps_the_default():
     assert status["first_role"][6].startswith("`harvest` (all harvesters) is clearly closer to the paper on both")
 
 
-def _readings_tables(f11: dict, f13: dict) -> tuple[pd.DataFrame, pd.DataFrame]:
+def _readings_tables(f11: dict, f13: dict, f9: dict | None = None) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Runs and series of the method-readings comparison by hand, 3 seeds each: per reading
     (eq4, fold), Fig. 11 runs per m (P, constant R, one switch every ``every`` min) and Fig. 13
-    runs (P, R before and after the move at 1800 s)."""
+    runs (P, R before and after the move at 1800 s); ``f9``: per reading the method's P at c_s =
+    10, 30 s, beside a single group collecting 400 and 300 (no series)."""
     rows, frames = [], []
     cases = [("fig11", r, m, v) for r, by_m in f11.items() for m, v in by_m.items()]
     cases += [("fig13", r, 8.0, v) for r, v in f13.items()]
@@ -192,8 +193,20 @@ def _readings_tables(f11: dict, f13: dict) -> tuple[pd.DataFrame, pd.DataFrame]:
                 overrides=json.dumps({"eq4": eq4, "fold": fold, "m": m}), m=m, first_role="store", eq4=eq4,
                 fold_switch_wait=fold, seed=seed,
             )  # fmt: skip
-            rows.append(row)
+            rows.append(row | {"controller": "interface_delay"})
             frames.append(frame)
+    f9 = {("single", False): (400.0, 300.0)} | (f9 or {})
+    for (eq4, fold), ps in f9.items():
+        single = eq4 == "single"
+        sweep = "fig9" if single or (eq4, fold) == ("printed", False) else "fig9_eq4"
+        for cs, p in zip((10.0, 30.0), ps, strict=True):
+            for seed in (1, 2, 3):
+                rows.append(
+                    {"sweep": sweep, "run_id": f"{eq4}-{cs:g}-s{seed}", "overrides": json.dumps({"eq4": eq4, "cs": cs})}
+                    | {"controller": "single_group" if single else "interface_delay", "switch_cost": cs, "seed": seed}
+                    | {"objects_collected": p, "eq4": "printed" if single else eq4, "fold_switch_wait": fold}
+                    | {"first_role": "store", "duration_min": 60.0, "fidelity": "fast"}
+                )
     return pd.DataFrame(rows), pd.concat(frames)
 
 
@@ -212,14 +225,14 @@ def test_readings_section_counts_each_readings_checks():
     assert "| Eq. 4 swapped | 0.81 / 0.95 / 0.68 | 0.109 / 0.067 / 0.222 | 0 / 0 / 0 | 9 of 10 |" in text
     assert "| 0.50 → 0.67 | 100% of 3 | 0.93/0.93/0.93 | 2 of 2 |" in text
     verdict = status["readings"][6]
-    assert verdict.startswith("Eq. 4 swapped holds the most of the two figures' checks")
+    assert verdict.startswith("Eq. 4 swapped holds the most of the figures' checks")
     assert "the default stays Eq. 4 as printed" in verdict and status["readings"][4] == "–"
     # the default ahead: it stays, and a reading run on one figure only is not counted
     f13[("swapped", False)] = f13[("printed", False)]
     f13[("printed", True)] = (372.0, 0.5, 0.67, 0)
     t, series = _readings_tables(f11, f13)
     _, status = b12._section_readings(t, series, 0.6, 400.0)
-    assert status["readings"][6].startswith("no reading holds more of the two figures' checks than the default")
+    assert status["readings"][6].startswith("no reading holds more of the figures' checks than the default")
     assert "as printed, fold: Fig. 11 not run, Fig. 13 2 of 2" in status["readings"][6]
     # a tie on the checks: said, with Fig. 13's adaptation beside the default's
     f11[("swapped", False)] = good11
@@ -230,6 +243,17 @@ def test_readings_section_counts_each_readings_checks():
         "as many as the default hold Eq. 4 swapped (Fig. 13: R rose towards 0.67 in 100% of the runs against "
         in (status["readings"][6])
     )
+    # Fig. 9: the method against fig9's single group (400 at c_s = 10 s, 300 at 30 s). The default crosses at
+    # 10 + 20 * 50 / 100 = 20 s (within 22 +- 4), swapped at 10 + 20 * 10 / 20 = 20 s too, then at
+    # 10 + 20 * 90 / 100 = 28 s (beyond)
+    f9 = {("printed", False): (350.0, 350.0), ("swapped", False): (390.0, 310.0)}
+    lines, status = b12._section_readings(*_readings_tables(f11, f13, f9), 0.6, 400.0)
+    assert [line.split(" | ")[-2] for line in lines if line.startswith("| Eq. 4")] == ["20.0 s", "20.0 s"]
+    assert "Eq. 4 as printed (default): Fig. 11 10 of 10, Fig. 13 2 of 2, Fig. 9 1 of 1" in status["readings"][2]
+    f9[("swapped", False)] = (310.0, 310.0)
+    lines, status = b12._section_readings(*_readings_tables(f11, f13, f9), 0.6, 400.0)
+    assert [line.split(" | ")[-2] for line in lines if line.startswith("| Eq. 4 swapped")] == ["28.0 s"]
+    assert "Eq. 4 swapped: Fig. 11 10 of 10, Fig. 13 2 of 2, Fig. 9 0 of 1" in status["readings"][2]
 
 
 def _fig10_cells(mae_best_m: float = 10.0, k_effect: float = 0.0) -> pd.DataFrame:

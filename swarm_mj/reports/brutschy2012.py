@@ -546,6 +546,11 @@ def _layout_status(ours: dict | None, text: dict) -> tuple:
     )
 
 
+def _fig9_medians(runs: pd.DataFrame) -> pd.DataFrame:
+    """Median P per switching cost (rows) and controller (columns)."""
+    return runs.groupby(["switch_cost", "controller"]).objects_collected.median().unstack()
+
+
 def crossover(med: pd.DataFrame) -> float | None:
     """The switching cost where the median P of the method and of a single group are equal
     (linear interpolation between the grid points; the first crossing)."""
@@ -564,7 +569,7 @@ def _section_fig9(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict]:
     lines = ["## Fig. 9: switching cost, two groups (the method) against a single group", ""]
     if sub.empty:
         return lines + ["(not run: `swarm-mj sweep runs/brutschy2012/fig9.toml`)", ""], {}
-    med = sub.groupby(["switch_cost", "controller"]).objects_collected.median().unstack()
+    med = _fig9_medians(sub)
     cross = crossover(med)
     lines += [
         f"{_runs_note(sub)}. Crossover (the median P of the two swarms equal, interpolated): ours "
@@ -1566,7 +1571,11 @@ READINGS = {
     ("swapped", True): "swapped, fold",
 }
 #: the sweep of each figure's runs with a reading: the default's own, then the readings' sweeps
-READING_SWEEPS = {"fig11": ("fig11", "fig11_readings"), "fig13": ("fig13", "fig13_fold", "fig13_eq4")}
+READING_SWEEPS = {
+    "fig9": ("fig9", "fig9_eq4"),
+    "fig11": ("fig11", "fig11_readings"),
+    "fig13": ("fig13", "fig13_fold", "fig13_eq4"),
+}
 
 
 def _reading_runs(t: pd.DataFrame, fig: str, reading: tuple[str, bool]) -> pd.DataFrame:
@@ -1580,14 +1589,18 @@ def _section_readings(
     t: pd.DataFrame, series: pd.DataFrame, r_opt: float, p_max: float | None
 ) -> tuple[list[str], dict]:
     """The method's two open readings (Eq. 4's direction, a switch's wait folded into d^) on
-    Fig. 11 (m = 0, 8, 50) and Fig. 13, each against the figures' criteria."""
-    lines = ["## The method's open readings: Eq. 4's direction and a switch's wait, on Figs. 11 and 13", ""]
+    Fig. 11 (m = 0, 8, 50), Fig. 13 and Fig. 9 (the method's runs against fig9's single group),
+    each against the figures' criteria."""
+    lines = ["## The method's open readings: Eq. 4's direction and a switch's wait, on Figs. 11, 13 and 9", ""]
     found = {}
+    single = t[(t.sweep == "fig9") & (t.controller == "single_group")]
     for reading in READINGS:
         f11 = _reading_runs(t, "fig11", reading)
         f13 = _reading_runs(t, "fig13", reading)
-        if len(f11) or len(f13):
-            found[reading] = (f11, f13)
+        f9 = _reading_runs(t, "fig9", reading)
+        f9 = f9[f9.controller == "interface_delay"]
+        if len(f11) or len(f13) or len(f9):
+            found[reading] = (f11, f13, f9)
     if len(found) < 2:
         return lines + ["(not run: `swarm-mj sweep runs/brutschy2012/fig11_readings.toml`, `fig13_eq4.toml`)", ""], {}
     lines += [
@@ -1606,17 +1619,18 @@ def _section_readings(
         "gives each reading's seeds, and the notes above say which runs ran on earlier physics. "
         "Fig. 11's checks: m = 8's six quantiles within ± 0.05 of the paper's, m = 50's and m = 0's orderings "
         "against m = 8 (two each); Fig. 13's: R rose towards 0.67 in ≥ 80 % of the runs, median P/P_max18 "
-        "within 0.05 of 0.93. P/P_max18 with "
+        "within 0.05 of 0.93; Fig. 9's: the crossover with the single group (fig9's runs) within 22 ± 4 s. "
+        "P/P_max18 with "
         + ("our P_max18" if p_max is None else f"our P_max18 = {p_max:.1f}")
         + f"; MAE against our R_opt = {r_opt:.2f}; medians, with 25/50/75 % where given.",
         "",
         "| reading | P/P_max18, m = 0 / 8 / 50 | MAE, m = 0 / 8 / 50 | S_2min median, m = 0 / 8 / 50 | "
         "Fig. 11 checks held | Fig. 13: R before → end | R rose towards 0.67 | Fig. 13: P/P_max18 | "
-        "Fig. 13 checks held | runs |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "Fig. 13 checks held | Fig. 9 crossover | runs |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     held, adapt = {}, {}
-    for reading, (f11, f13) in found.items():
+    for reading, (f11, f13, f9) in found.items():
         stats = {}
         for m, g in f11.groupby("m"):
             stats[int(m)] = _fig11_stats(g, series, r_opt, p_max)
@@ -1628,9 +1642,13 @@ def _section_readings(
 
         st13 = _fig13_stats(f13, series, p_max) if len(f13) else None
         c13 = fig13_checks(st13) if st13 else []
-        held[reading] = (sum(c11), len(c11), sum(c13), len(c13))
+        cross = crossover(_fig9_medians(pd.concat([f9, single]))) if len(f9) and len(single) else None
+        c9 = [cross is not None and abs(cross - PAPER["fig9_crossover"]) <= 4.0] if len(f9) and len(single) else []
+        held[reading] = (sum(c11), len(c11), sum(c13), len(c13), sum(c9), len(c9))
         adapt[reading] = (st13["share"], _med(st13["post"])) if st13 else None
         runs = [f"Fig. 11: {_runs_note(f11)}" if len(f11) else "", f"Fig. 13: {_runs_note(f13)}" if st13 else ""]
+        runs.append(f"Fig. 9: {_runs_note(f9)}" if len(f9) else "")
+        fig9_cell = ("none in the range run" if cross is None else f"{cross:.1f} s") if c9 else "–"
         lines.append(
             f"| {READINGS[reading]} | {per_m(0, '{:.2f}')} | {per_m(1, '{:.3f}')} | {per_m(2, '{:.0f}')} | "
             + (f"{sum(c11)} of {len(c11)}" if c11 else "–")
@@ -1641,7 +1659,7 @@ def _section_readings(
                 if st13
                 else "– | – | – | –"
             )
-            + f" | {'; '.join(r for r in runs if r)} |"
+            + f" | {fig9_cell} | {'; '.join(r for r in runs if r)} |"
         )
     lines += [
         "| paper | "
@@ -1650,31 +1668,32 @@ def _section_readings(
         + " / ".join(f"{PAPER['fig11'][m]['mae'][1]:.3f}" for m in (0, 8, 50))
         + ' | (box plots) | | 0.5 → 0.67 | ("quickly adapts") | '
         + "/".join(f"{v:.2f}" for v in PAPER["fig13_p_rel"])
-        + " | | 100 |",
+        + f" | | ≈ {PAPER['fig9_crossover']:.0f} s | 100 |",
         "",
     ]
     default = ("printed", False)
 
     def total(r):
-        return held[r][0] + held[r][2]
+        return held[r][0] + held[r][2] + held[r][4]
 
-    complete = [r for r in held if held[r][1] == held[default][1] and held[r][3] == held[default][3]]
+    complete = [r for r in held if held[r][1::2] == held[default][1::2]]
     best = max(complete, key=total) if complete else default
     each = "; ".join(
         f"{READINGS[r]}: "
         + ", ".join(
             f"{fig} {h[i]} of {h[i + 1]}" if h[i + 1] else f"{fig} not run"
-            for i, fig in ((0, "Fig. 11"), (2, "Fig. 13"))
+            for i, fig in ((0, "Fig. 11"), (2, "Fig. 13"), (4, "Fig. 9"))
         )
         for r, h in held.items()
     )
     if best != default and total(best) > total(default):
         verdict = (
-            f"{READINGS[best]} holds the most of the two figures' checks ({each}); the default stays Eq. 4 as "
-            "printed in this report until every section (Figs. 9 and 10 among them) is re-run with it"
+            f"{READINGS[best]} holds the most of the figures' checks ({each}); the default stays Eq. 4 as "
+            "printed in this report until every section (Fig. 10 and the fidelity check among them) is re-run "
+            "with it"
         )
     else:
-        verdict = f"no reading holds more of the two figures' checks than the default ({each}); it stays"
+        verdict = f"no reading holds more of the figures' checks than the default ({each}); it stays"
         tied = [r for r in complete if r != default and total(r) == total(default) and adapt.get(r)]
         if tied and adapt.get(default):
             verdict += "; as many as the default hold " + ", ".join(
@@ -1694,8 +1713,8 @@ def _section_readings(
                 for r, fg in found.items()
             ),
             "–",
-            "the reading that holds the most of Fig. 11's and Fig. 13's checks (the default stays unless another "
-            "holds more)",
+            "the reading that holds the most of Fig. 11's, Fig. 13's and Fig. 9's checks (the default stays unless "
+            "another holds more)",
             verdict,
         )
     }
