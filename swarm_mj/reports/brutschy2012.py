@@ -526,8 +526,8 @@ def _layout_status(ours: dict | None, text: dict) -> tuple:
     ours_nearer = abs(ours["r_opt"] - paper) < abs(r_text - paper)
     why = (
         f"with the text's literal layout (harvest side 3.0 m, store side 1.5 m) the median R_opt over "
-        f"{_plural(len(text['r_opt_per_seed']), 'seeds')} is {r_text:.2f}, near its arena ratio e_s / (e_s + e_h) "
-        f"= {ARENA_RATIO[MIRRORED]:.2f}; with the store side the long one it is {ours['r_opt']:.2f}. "
+        f"{_plural(len(text['r_opt_per_seed']), 'seeds')} is {r_text:.2f} (its arena ratio e_s / (e_s + e_h) is "
+        f"{ARENA_RATIO[MIRRORED]:.2f}); with the store side the long one it is {ours['r_opt']:.2f}. "
         + (
             f"The paper's R_opt of {paper:.2f} (and R converging to 0.67 in its Fig. 13) fits only the store side "
             "being the longer: the preset keeps that layout"
