@@ -65,6 +65,9 @@ FIRST_ROLES = ("store", "harvest", "random")
 #: the ``eq4`` param's values: Eq. 4 as printed, or with its two delays swapped (the reading of
 #: Sect. 3.2.2's text and Fig. 3b; see ``switch_probability``)
 EQ4_READINGS = ("printed", "swapped")
+#: the ``interface_search`` param's values: how a storer in the interface with no harvester in
+#: sight searches: turning on the spot, or sweeping along the interface (turning at obstacles)
+INTERFACE_SEARCHES = ("turn", "sweep")
 
 LED_ORDER = ("harvester", "harvester_carrying", "storer", "storer_carrying", "switching")
 LED = {
@@ -98,6 +101,7 @@ MEMORY = np.dtype(
         ("last_delay", np.float64),  # the delay of the subtask completed this cycle, else NaN
         ("last_floor", np.int8),  # FLOOR_* code of the last floor crossed
         ("light_memory", np.float64),  # last light bearing seen, in the odometry frame
+        ("search_side", np.int8),  # +1 / -1: which way along the interface a storer sweeps
     ],
     align=True,
 )
@@ -136,6 +140,7 @@ class Params(NamedTuple):
     object_reach: float
     fold_switch_wait: bool
     eq4_swapped: bool
+    search_sweep: bool
 
 
 class Outputs(NamedTuple):
@@ -212,6 +217,12 @@ class InterfaceDelay(Controller):
             completes a subtask", Sect. 3.2.2, and a switch completes none; see ``_transitions``).
         eq4: "printed" (default) or "swapped": how r of Eq. 4 reads the two average delays (see
             ``switch_probability``).
+        interface_search: how a storer waiting in the interface searches while it sees no
+            harvester (the paper: it "search[es] for a harvester ready to transfer", Sect. 5.1):
+            "turn" (default: it turns on the spot where it stopped, so a harvester beyond its
+            camera's range stays unseen until another robot comes by) or "sweep" (it drives
+            along the interface, at right angles to the light, and turns back at an obstacle
+            ahead; the side it starts with alternates between robots).
         transfer_reach: centre distance at which a storer takes a harvester's object, m.
         delay_init: (low, high] of the uniform start values of the average delays, s.
         settle_time: s a harvester drives on into the interface before it stops to wait.
@@ -230,6 +241,7 @@ class InterfaceDelay(Controller):
         "n_store": None,
         "fold_switch_wait": False,
         "eq4": "printed",
+        "interface_search": "turn",
         "transfer_reach": 0.14,
         "delay_init": [0.0, 10.0],
         "settle_time": 1.0,
@@ -260,6 +272,11 @@ class InterfaceDelay(Controller):
             raise ValueError(f"controller param fold_switch_wait = {full['fold_switch_wait']!r}: allowed true, false")
         if full["eq4"] not in EQ4_READINGS:
             raise ValueError(f"controller param eq4 = {full['eq4']!r}: allowed {', '.join(EQ4_READINGS)}")
+        if full["interface_search"] not in INTERFACE_SEARCHES:
+            raise ValueError(
+                f"controller param interface_search = {full['interface_search']!r}: allowed "
+                + ", ".join(INTERFACE_SEARCHES)
+            )
         return full
 
     def __init__(self, n, robot, params, rng):
@@ -287,6 +304,7 @@ class InterfaceDelay(Controller):
             self.last_delay = self.memory["last_delay"]
             self.light_memory = self.memory["light_memory"]  # last light bearing seen, in the odometry frame
             self.last_floor = self.memory["last_floor"]
+            self.search_side = self.memory["search_side"]
             self.last_delay[:] = np.nan
             self.last_floor[:] = FLOOR_UNKNOWN
         lo, hi = self.params["delay_init"]
@@ -298,6 +316,7 @@ class InterfaceDelay(Controller):
         self.last_delay[ids] = np.nan
         self.light_memory[ids] = 0.0
         self.last_floor[ids] = FLOOR_UNKNOWN
+        self.search_side[ids] = np.where(ids % 2 == 0, 1, -1)
 
     def _first_roles(self) -> np.ndarray:
         """(n,) each robot's first subtask (``first_role``, ``n_store``); "random" draws from the
@@ -349,6 +368,7 @@ class InterfaceDelay(Controller):
             float(p["object_reach"]),
             bool(p["fold_switch_wait"]),
             p["eq4"] == "swapped",
+            p["interface_search"] == "sweep",
         )
         _step(sense, self.memory, params, out)
         left, right, grip, release = out
@@ -514,7 +534,7 @@ def _actions(i, r, all_black, white, light_grey, light, sense, params, out):
     if s == HARVESTING:
         vl, vr, still, gripping = _harvest(i, best_o, vl, vr, sense, params)
     if s == WAIT_S:
-        vl, vr, still = _wait_s(i, best_y, white, light_grey, light, sense, params)
+        vl, vr, still = _wait_s(i, r, best_y, white, light_grey, light, sense, params)
         gripping = still
     out.grip[i] = gripping
     out.left[i] = 0.0 if still else vl
@@ -562,8 +582,8 @@ def _harvest(i, best_o, vl, vr, sense, params):
 
 
 @numba.njit(cache=True, nogil=True)
-def _wait_s(i, best_y, white, light_grey, light, sense, params):
-    """Robot i waiting as a storer: (left, right, close), close: it stops and grips."""
+def _wait_s(i, r, best_y, white, light_grey, light, sense, params):
+    """Robot i (record r) waiting as a storer: (left, right, close), close: it stops and grips."""
     # storers in the interface look for a waiting harvester (a yellow blob), or for the
     # object it holds (physical objects: an object mark within 0.2 m of a yellow blob)
     best_offer = _offer(i, sense)
@@ -574,6 +594,28 @@ def _wait_s(i, best_y, white, light_grey, light, sense, params):
     if target >= 0:
         vl, vr = steer_one(sense.blob_bearing[i, target], 0.5 * params.speed, TURN_APPROACH)
         close = sense.blob_distance[i, target] <= reach
+    elif params.search_sweep:
+        # nobody in sight: along the interface (at right angles to the light), the other way at an
+        # obstacle ahead; out of it, at 45 degrees back in, so the goal is never right behind
+        side = r.search_side
+        along = wrap_one(light + side * 0.5 * np.pi)
+        gx, gy = math.cos(along), math.sin(along)
+        for j in range(len(sense.proximity[i])):
+            ahead = params.sensor_dir[j, 0] * gx + params.sensor_dir[j, 1] * gy > 0.7
+            if ahead and sense.proximity[i, j] < 0.5 * params.proximity_range:
+                side = -side
+                r.search_side = side
+                along = wrap_one(along + np.pi)
+                break
+        goal = along
+        if white:  # the interface lies towards the light
+            goal = wrap_one(along - side * 0.25 * np.pi)
+        elif light_grey:  # ... away from it
+            goal = wrap_one(along + side * 0.25 * np.pi)
+        bearing = goal_with_avoidance_one(goal, sense.proximity[i], params.sensor_dir, params.proximity_range, 2.0)
+        if abs(bearing) > 0.5 * np.pi:  # behind: turn the same way every cycle (no dithering about +-180 deg)
+            bearing = side * abs(bearing)
+        vl, vr = steer_one(bearing, 0.5 * params.speed, TURN_CRUISE)
     elif white or light_grey:  # out of the interface: back in
         back = light if white else wrap_one(light + np.pi)
         vl, vr = steer_one(

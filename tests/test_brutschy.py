@@ -234,6 +234,7 @@ def test_first_role():
         ({"first_role": "random", "n_store": 0}, "n_store = 0 with first_role = 'random'"),
         ({"fold_switch_wait": "yes"}, "fold_switch_wait = 'yes': allowed true, false"),
         ({"eq4": "text"}, "eq4 = 'text': allowed printed, swapped"),
+        ({"interface_search": "spiral"}, "interface_search = 'spiral': allowed turn, sweep"),
     ],
 )
 def test_bad_first_role_and_fold_params_fail_naming_the_key(params, message):
@@ -353,6 +354,20 @@ def _run(overrides: list[str]) -> tuple[World, pd.DataFrame]:
     sampler = Sampler(world)
     simulate(world, sampler)
     return world, sampler.metrics_frame()
+
+
+@pytest.mark.slow
+def test_a_sweeping_storer_finds_harvesters_out_of_its_sight():
+    """Six robots, one storer (seed 4): the harvesters wait 0.3-1.1 m along the interface, the
+    storer stops 0.76 m from the nearest, beyond its camera's 0.6 m. Turning on the spot it never
+    sees them (no transfer in 600 s); sweeping along the interface it finds them again and again."""
+    small = ["run.seed=4", "run.duration=600", "swarm.0.count=6", "swarm.0.controller=fixed_allocation"]
+    small += ["swarm.0.params.n_store=1", "swarm.0.start_zone=store"]
+    transfers = {}
+    for search in ("turn", "sweep"):
+        world, metrics = _run([*small, f"swarm.0.params.interface_search={search}"])
+        transfers[search] = sum(e["kind"] == "transfer" for e in world.events)
+    assert transfers["turn"] == 0 and transfers["sweep"] >= 5, transfers
 
 
 @pytest.mark.slow

@@ -95,6 +95,7 @@ RUN_COLUMNS = [
     "first_role",
     "fold_switch_wait",
     "eq4",
+    "interface_search",
     "start_zone",
     "objects",
     "r_opt",
@@ -162,6 +163,7 @@ def _condition(study: Path, sweep: dict, row: pd.Series) -> dict:
         "first_role": p["first_role"],
         "fold_switch_wait": bool(p["fold_switch_wait"]),
         "eq4": p["eq4"],
+        "interface_search": p["interface_search"],
         "start_zone": s.start_zone or "",
         "objects": sc["objects"],
         "r_opt": float(sc["r_opt"]),
@@ -228,13 +230,13 @@ def load_tables(results: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
     runs_path, series_path = results / "runs.csv.gz", results / "series.csv.gz"
     runs = pd.read_csv(runs_path) if runs_path.exists() else pd.DataFrame(columns=RUN_COLUMNS)
     series = pd.read_csv(series_path) if series_path.exists() else pd.DataFrame(columns=SERIES_COLUMNS)
-    # columns added later: the committed runs before them all read Eq. 4 as printed and cruised at
-    # the study files' 0.09 m/s
-    for col, value in (("speed", 0.09), ("eq4", "printed")):
+    # columns added later: the committed runs before them all read Eq. 4 as printed, cruised at
+    # the study files' 0.09 m/s and had their storers turn on the spot in the interface
+    for col, value in (("speed", 0.09), ("eq4", "printed"), ("interface_search", "turn")):
         if col not in runs:
             runs[col] = value
     runs = runs[RUN_COLUMNS]
-    for col in ("case", "first_role", "start_zone", "error"):
+    for col in ("case", "first_role", "start_zone", "error", "interface_search"):
         runs[col] = ["" if pd.isna(v) else str(v) for v in runs[col]]
     return runs, series
 
@@ -1721,6 +1723,63 @@ def _section_readings(
     return lines, status
 
 
+def _section_search(t: pd.DataFrame) -> tuple[list[str], dict]:
+    """The storers' search in the interface (``interface_search``): the sweep runs against the
+    default's (turn) runs of the same conditions, fixed allocations from fig8 and the method from
+    fig12 (asymmetric arena, robots starting in the store area)."""
+    sub = t[t.sweep == "interface_search"]
+    lines = ["## The storers' search in the interface (ours: the paper leaves it open)", ""]
+    if sub.empty:
+        return lines + ["(not run: `swarm-mj sweep runs/brutschy2012/interface_search.toml`)", ""], {}
+    turn = t[t.sweep.isin(["fig8", "fig12"]) & (t.arena == "asymmetric") & (t.start_zone == "store")]
+    lines += [
+        "A storer waiting in the interface that sees no harvester turns on the spot where it stopped (the "
+        'default, `interface_search = "turn"`, every other section\'s runs) or sweeps along the interface, '
+        'turning back at an obstacle ahead (`"sweep"`); the paper says only that it searches (Sect. 5.1). '
+        "Turning, a storer that stopped beyond its camera's 0.6 m from the harvesters waiting in the 2 m "
+        "long interface stays there until another robot comes by, which in a small swarm may be never. "
+        f"Sweep: {_runs_note(sub)}; turn: the same conditions' runs of `fig8` (fixed) and `fig12` (the "
+        "method). Median P (25/50/75 %):",
+        "",
+        "| controller | N | N_s | P, turn | runs | P, sweep | runs |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    keys = ["controller", "N", "n_store"]
+    found = {}
+    for key, g in sub.groupby(keys, dropna=False):
+        ctrl, n, ns = key
+        same = turn[(turn.controller == ctrl) & (turn.N == n)]
+        same = same[same.n_store == ns] if ctrl == "fixed_allocation" else same[same.sweep == "fig12"]
+        found[key] = (same, g)
+        lines.append(
+            f"| {ctrl} | {n} | {'–' if pd.isna(ns) else f'{ns:g}'} | {q(same.objects_collected, fmt='{:.0f}')} | "
+            f"{len(same)} | {q(g.objects_collected, fmt='{:.0f}')} | {len(g)} |"
+        )
+    summary = []
+    for n in sorted({k[1] for k in found if k[0] == "fixed_allocation"}):
+        pair = [pd.concat([found[k][i] for k in found if k[0] == "fixed_allocation" and k[1] == n]) for i in (0, 1)]
+        if all(len(x) for x in pair):
+            a, b = (fixed_allocations(x)["p_max"] for x in pair)
+            summary.append(f"P_max{n} {a:.0f} → {b:.0f}")
+    for key, (same, g) in found.items():
+        if key[0] == "interface_delay" and len(same):
+            summary.append(f"method N = {key[1]}: {_med(same.objects_collected):.0f} → {_med(g.objects_collected):.0f}")
+    lines += ["", "Turn → sweep, median P: " + "; ".join(summary) + ".", ""]
+    status = {
+        "search": (
+            "the storers' search in the interface (ours)",
+            'storers "search for a harvester ready to transfer" (Sect. 5.1)',
+            "turn → sweep, median P: " + "; ".join(summary),
+            f"sweep: {_runs_note(sub)}; turn: `fig8`, `fig12`",
+            "–",
+            "a reading the paper leaves open: the default (turn) stays until every section is re-run with sweep",
+            "sweeping along the interface, small swarms collect what turning on the spot leaves to chance "
+            "(turn → sweep, median P: " + "; ".join(summary) + "); every other section's runs turn",
+        )
+    }
+    return lines, status
+
+
 def _held_longest(x: pd.DataFrame, n: int) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
     """One real-robot run's series: the storer count held longest over its last third, the share
     of the samples at each storer count over the whole run and over the last third, and the
@@ -1971,6 +2030,7 @@ STATUS_ORDER = [
     ("fig13", "Fig. 13: adaptivity"),
     ("first_role", "first role (ours: the paper leaves it open)"),
     ("readings", "the method's open readings (ours: Eq. 4's direction, a switch's wait)"),
+    ("search", "the storers' search in the interface (ours)"),
     ("real", "Sect. 6: real-robot set-up"),
     ("fidelity", "fidelity check (ours)"),
 ]
@@ -2041,6 +2101,7 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
         _section_fig13(t, series, figures, p_max),
         _section_first_role(t, series, r_opt, p_max),
         _section_readings(t, series, r_opt, p_max),
+        _section_search(t),
         _section_real_robots(t, series, figures),
         _section_fidelity(t),
     ]
