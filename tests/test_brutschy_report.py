@@ -479,3 +479,24 @@ def test_real_robot_section_with_a_speed_calibration_and_several_seeds(tmp_path)
     t, series = _real_tables(runs, speeds)
     _, status = b12._section_real_robots(t, series[series.run_id != "p0000-s0002"], tmp_path)
     assert status["real"][4] == "*partly*"
+
+
+def test_search_section_sets_each_sweep_condition_beside_the_turning_runs():
+    # fixed N = 4 (fig8, turn: P 10 at every N_s; sweep: 40 at N_s = 2) and the method at N = 18
+    # (fig12, turn 380; sweep 390)
+    turn = _fig8_runs({4: [10.0, 10.0, 10.0]})
+    sweep = _fig8_runs({4: [20.0, 40.0, 30.0]}).assign(sweep="interface_search", interface_search="sweep")
+    method = [
+        {"sweep": name, "run_id": f"{name}-{seed}", "overrides": "{}", "controller": "interface_delay", "N": 18}
+        | {"n_store": np.nan, "seed": seed, "objects_collected": p, "arena": "asymmetric", "start_zone": "store"}
+        | {"duration_min": 60.0, "fidelity": "fast"}
+        for name, p in (("fig12", 380.0), ("interface_search", 390.0))
+        for seed in (1, 2, 3)
+    ]
+    t = pd.concat([turn.assign(controller="fixed_allocation"), sweep.assign(controller="fixed_allocation")])
+    t = pd.concat([t, pd.DataFrame(method)], ignore_index=True)
+    lines, status = b12._section_search(t)
+    assert "| fixed_allocation | 4 | 2 | 10/10/10 | 3 | 40/40/40 | 3 |" in lines
+    assert "| interface_delay | 18 | – | 380/380/380 | 3 | 390/390/390 | 3 |" in lines
+    assert status["search"][2] == "turn → sweep, median P: P_max4 10 → 40; method N = 18: 380 → 390"
+    assert status["search"][4] == "–"
