@@ -498,5 +498,8 @@ def test_search_section_sets_each_sweep_condition_beside_the_turning_runs():
     lines, status = b12._section_search(t)
     assert "| fixed_allocation | 4 | 2 | 10/10/10 | 3 | 40/40/40 | 3 |" in lines
     assert "| interface_delay | 18 | – | 380/380/380 | 3 | 390/390/390 | 3 |" in lines
-    assert status["search"][2] == "turn → sweep, median P: P_max4 10 → 40; method N = 18: 380 → 390"
+    assert (
+        status["search"][2]
+        == "turn → sweep, median P: P_max4 10 → 40, R_opt 0.25 → 0.50 (sweep: N_s 1–3); method N = 18: 380 → 390"
+    )
     assert status["search"][4] == "–"

@@ -1759,8 +1759,11 @@ def _section_search(t: pd.DataFrame) -> tuple[list[str], dict]:
     for n in sorted({k[1] for k in found if k[0] == "fixed_allocation"}):
         pair = [pd.concat([found[k][i] for k in found if k[0] == "fixed_allocation" and k[1] == n]) for i in (0, 1)]
         if all(len(x) for x in pair):
-            a, b = (fixed_allocations(x)["p_max"] for x in pair)
-            summary.append(f"P_max{n} {a:.0f} → {b:.0f}")
+            a, b = (fixed_allocations(x) for x in pair)
+            summary.append(
+                f"P_max{n} {a['p_max']:.0f} → {b['p_max']:.0f}, R_opt {a['r_opt']:.2f} → {b['r_opt']:.2f} (sweep: "
+                f"N_s {pair[1].n_store.min():g}–{pair[1].n_store.max():g})"
+            )
     for key, (same, g) in found.items():
         if key[0] == "interface_delay" and len(same):
             summary.append(f"method N = {key[1]}: {_med(same.objects_collected):.0f} → {_med(g.objects_collected):.0f}")
