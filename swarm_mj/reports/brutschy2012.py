@@ -992,7 +992,15 @@ def _section_fig8(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict, dict
     verdict = _verdict(held, len(sizes)) if complete else ("*partly*" if held else "*not reproduced*")
     ran = "; ".join(f"{a} N = {', '.join(str(n) for n in sizes[sizes.arena == a].N)}" for a in arenas)
     reason = "; ".join(
-        ([f"the best ratio lies elsewhere at {'; '.join(failed)}"] if failed else [])
+        (
+            [
+                f"the best ratio lies elsewhere at {'; '.join(failed)} (in small swarms the optimum is that of "
+                "storers that turn on the spot and can wait out of the harvesters' sight: the storers' search "
+                "section)"
+            ]
+            if failed
+            else []
+        )
         + ([] if complete else [f"only {ran} of the paper's N = 4–30 in both arenas were run"])
     )
     best = "; ".join(
@@ -1095,8 +1103,15 @@ def _section_fig12(t: pd.DataFrame, figures: Path, p_max_n: dict) -> tuple[list[
         caveat = "; ".join(notes)
     ours = f"P / N peaks at N = {peak} ({per.max():.2f}), {per.iloc[-1]:.2f} at N = {per.index.max()}"
     checks, crit = [falls], "median P / N at the largest N below its peak at a smaller N"
+    reason = ""
     if len(p_rel) > 1:
         checks.append(p_rel.iloc[0] < p_rel.median())
+        if not checks[-1]:
+            reason = (
+                f"P / P_maxN at N = {p_rel.index[0]} is {p_rel.iloc[0]:.2f}: the fixed allocations behind P_maxN "
+                "collect less there than the method (their storers turn on the spot and can wait out of the "
+                "harvesters' sight: the storers' search section); few seeds per N (the paper ran 100)"
+            )
         ours += (
             f"; P / P_maxN at N = {', '.join(str(n) for n in p_rel.index)}: "
             + ", ".join(f"{v:.2f}" for v in p_rel)
@@ -1115,7 +1130,7 @@ def _section_fig12(t: pd.DataFrame, figures: Path, p_max_n: dict) -> tuple[list[
             _runs_note(sub, "swarm sizes") + (f"; P_maxN: `fig8` at {len(rel)} sizes" if len(rel) else ""),
             _verdict(sum(checks), len(checks)),
             crit,
-            "",
+            reason,
             caveat,
         )
     }
