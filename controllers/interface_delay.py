@@ -522,8 +522,7 @@ def _actions(i, r, all_black, white, light_grey, light, sense, params, out):
     past = (bound_h and r.last_floor == FLOOR_LIGHT_GREY) or (s == TO_INTERFACE_S and r.last_floor == FLOOR_WHITE)
     towards_light = s == TO_NEST or (bound_h and not past) or (s == TO_INTERFACE_S and past)
     goal = light if towards_light else wrap_one(light + np.pi)
-    bearing = goal_with_avoidance_one(goal, sense.proximity[i], params.sensor_dir, params.proximity_range, 2.0)
-    vl, vr = steer_one(bearing, params.speed, TURN_CRUISE)
+    vl, vr = steer_one(_avoiding(i, goal, sense, params), params.speed, TURN_CRUISE)
     still = s == HARVESTING or s == STORING or s == WAIT_H or s == SWITCHING
     # harvesters settle one second into the interface, and go back in if pushed out of it
     if s == WAIT_H and ((all_black and r.wait < params.settle_time) or white or past):
@@ -539,6 +538,12 @@ def _actions(i, r, all_black, white, light_grey, light, sense, params, out):
     out.grip[i] = gripping
     out.left[i] = 0.0 if still else vl
     out.right[i] = 0.0 if still else vr
+
+
+@numba.njit(cache=True, nogil=True)
+def _avoiding(i, goal, sense, params):
+    """Robot i's bearing towards ``goal`` around what its proximity ring sees."""
+    return goal_with_avoidance_one(goal, sense.proximity[i], params.sensor_dir, params.proximity_range, 2.0)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -612,17 +617,13 @@ def _wait_s(i, r, best_y, white, light_grey, light, sense, params):
             goal = wrap_one(along - side * 0.25 * np.pi)
         elif light_grey:  # ... away from it
             goal = wrap_one(along + side * 0.25 * np.pi)
-        bearing = goal_with_avoidance_one(goal, sense.proximity[i], params.sensor_dir, params.proximity_range, 2.0)
+        bearing = _avoiding(i, goal, sense, params)
         if abs(bearing) > 0.5 * np.pi:  # behind: turn the same way every cycle (no dithering about +-180 deg)
             bearing = side * abs(bearing)
         vl, vr = steer_one(bearing, 0.5 * params.speed, TURN_CRUISE)
     elif white or light_grey:  # out of the interface: back in
         back = light if white else wrap_one(light + np.pi)
-        vl, vr = steer_one(
-            goal_with_avoidance_one(back, sense.proximity[i], params.sensor_dir, params.proximity_range, 2.0),
-            0.5 * params.speed,
-            TURN_CRUISE,
-        )
+        vl, vr = steer_one(_avoiding(i, back, sense, params), 0.5 * params.speed, TURN_CRUISE)
     else:  # nobody in sight: stay in the interface, turning slowly
         vl, vr = -0.2 * params.speed, 0.2 * params.speed
     return vl, vr, close

@@ -553,6 +553,11 @@ def _fig9_medians(runs: pd.DataFrame) -> pd.DataFrame:
     return runs.groupby(["switch_cost", "controller"]).objects_collected.median().unstack()
 
 
+def _crossover_holds(cross: float | None) -> bool:
+    """Fig. 9's criterion: a crossover within 22 +- 4 s."""
+    return cross is not None and abs(cross - PAPER["fig9_crossover"]) <= 4.0
+
+
 def crossover(med: pd.DataFrame) -> float | None:
     """The switching cost where the median P of the method and of a single group are equal
     (linear interpolation between the grid points; the first crossing)."""
@@ -601,7 +606,7 @@ def _section_fig9(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict]:
     if cross is None:
         verdict = "*not reproduced*"
     else:
-        verdict = "*reproduced*" if abs(cross - 22.0) <= 4.0 else "*partly*"
+        verdict = "*reproduced*" if _crossover_holds(cross) else "*partly*"
     status = {
         "fig9": (
             "Fig. 9: crossover",
@@ -910,12 +915,16 @@ def _section_fig11(
     return lines, status
 
 
+#: what one row of Fig. 8 is made of: an arena, a start zone, a run length and a swarm size
+FIG8_GROUP = ["arena", "start_zone", "duration_min", "N"]
+
+
 def fig8(t: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Brutschy 2012, Sect. 5.2.1 and Fig. 8, per arena, start zone, run length and swarm size N
     (``fixed_allocations``): ``cells``, per N_s the median P over seeds, R = N_s / N and the median
     P / P_maxN; ``sizes``, per N the best N_s of the median curve, P_maxN (the median over seeds
     of each seed's best, as Table 1's P_max18) and whether every N_s = 1..N-1 was run."""
-    group = ["arena", "start_zone", "duration_min", "N"]
+    group = FIG8_GROUP
     cells, sizes = [], []
     for key, runs in t.groupby(group):
         res = fixed_allocations(runs)
@@ -954,7 +963,7 @@ def _section_fig8(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict, dict
         "the arena ratio | seeds |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
-    group = ["arena", "start_zone", "duration_min", "N"]
+    group = FIG8_GROUP
     held, failed = 0, []
     for row in sizes.itertuples():
         ratio = ARENA_RATIO[row.arena]
@@ -1660,7 +1669,7 @@ def _section_readings(
         st13 = _fig13_stats(f13, series, p_max) if len(f13) else None
         c13 = fig13_checks(st13) if st13 else []
         cross = crossover(_fig9_medians(pd.concat([f9, single]))) if len(f9) and len(single) else None
-        c9 = [cross is not None and abs(cross - PAPER["fig9_crossover"]) <= 4.0] if len(f9) and len(single) else []
+        c9 = [_crossover_holds(cross)] if len(f9) and len(single) else []
         held[reading] = (sum(c11), len(c11), sum(c13), len(c13), sum(c9), len(c9))
         adapt[reading] = (st13["share"], _med(st13["post"])) if st13 else None
         runs = [f"Fig. 11: {_runs_note(f11)}" if len(f11) else "", f"Fig. 13: {_runs_note(f13)}" if st13 else ""]
