@@ -13,6 +13,9 @@ import numpy as np
 import pandas as pd
 from conftest import cli
 
+from controllers.interface_delay import INTERFACE_SEARCHES
+from swarm_mj.registry import CONTROLLERS
+
 b12 = importlib.import_module("swarm_mj.reports.brutschy2012")  # the package's name is the report function
 
 STUDY = Path(__file__).resolve().parent.parent / "runs" / "brutschy2012"
@@ -31,12 +34,13 @@ def test_brutschy_report_regenerates_from_the_committed_tables(tmp_path):
     assert size < 5_000_000  # a few MB at most
 
 
-def _fake_output(out: Path, seeds: list[int], ms: list[float], p: float) -> Path:
+def _fake_output(out: Path, seeds: list[int], ms: list[float], p: float, search: str | None = None) -> Path:
     """A finished fig11 sweep output without simulating: P = p + seed, R = 0.5 then 0.75, one
-    switch every minute."""
+    switch every minute (the storers' ``search`` set in the grid where given)."""
     (out / "series").mkdir(parents=True)
-    points = [{"swarm.0.params.m": m} for m in ms]
-    sweep = {"name": "fig11", "base": "asymmetric.toml", "keys": ["swarm.0.params.m"], "points": points}
+    extra = {"swarm.0.params.interface_search": search} if search else {}
+    points = [{"swarm.0.params.m": m, **extra} for m in ms]
+    sweep = {"name": "fig11", "base": "asymmetric.toml", "keys": list(points[0]), "points": points}
     (out / "sweep.json").write_text(json.dumps({**sweep, "seeds": seeds, "metrics": ["objects_collected"]}))
     rows = []
     t = np.arange(0.0, 3600.0 + 1e-9, 5.0)
@@ -49,6 +53,7 @@ def _fake_output(out: Path, seeds: list[int], ms: list[float], p: float) -> Path
                     "point": i,
                     "seed": s,
                     "swarm.0.params.m": m,
+                    **extra,
                     "objects_collected": p + s,
                     "allocation_ratio_final": 0.75,
                     "mae": 0.1,
@@ -103,6 +108,30 @@ def test_extract_replaces_the_runs_it_ran_again_and_keeps_the_others(tmp_path):
     runs, series = b12.load_tables(study / "results")
     assert list(runs.m) == [50.0] and list(runs.objects_collected) == [301.0]
     assert len(series) == 721 and set(series.run_id) == set(runs.run_id)
+
+
+def test_the_report_reads_one_storers_search_and_a_new_one_replaces_the_old(tmp_path):
+    """Every section reads the runs of the default ``interface_search``; a sweep's output under
+    another search replaces all of that sweep's committed rows, not only those of its seeds."""
+    default = CONTROLLERS["interface_delay"].PARAMS["interface_search"]
+    other = next(s for s in INTERFACE_SEARCHES if s != default)
+    study = tmp_path / "brutschy2012"
+    shutil.copytree(STUDY, study)
+    shutil.rmtree(study / "results", ignore_errors=True)
+    first = _fake_output(tmp_path / "a", [1, 2, 3], [0.0, 8.0], 100.0, search=other)
+    assert cli("report", study, "--from", first, "--figures", tmp_path / "f") == 0
+    runs, _ = b12.load_tables(study / "results")
+    assert len(runs) == 6 and set(runs.interface_search) == {other}
+    text = (study / "REPORT.md").read_text()
+    assert "| Fig. 11, m = 8 | – | – | – | not run | – |" in text and "--out OUT/fig11 " not in text
+    # seed 4, whose run ids the committed rows do not have (else the grid rule above replaces them)
+    second = _fake_output(tmp_path / "b", [4], [0.0, 8.0], 200.0, search=default)
+    assert cli("report", study, "--from", second, "--figures", tmp_path / "f") == 0
+    runs, series = b12.load_tables(study / "results")
+    assert len(runs) == 2 and set(runs.interface_search) == {default} and set(runs.objects_collected) == {204.0}
+    assert set(series.run_id) == set(runs.run_id)
+    text = (study / "REPORT.md").read_text()
+    assert "| Fig. 11, m = 8 | – | – | – | not run | – |" not in text and "--out OUT/fig11 " in text
 
 
 def test_switches_per_two_minute_window_by_hand():

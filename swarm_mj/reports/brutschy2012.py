@@ -27,6 +27,7 @@ from scipy.stats import mannwhitneyu
 
 from swarm_mj import plots
 from swarm_mj.config import read_toml, set_dotted, validate
+from swarm_mj.registry import CONTROLLERS
 from swarm_mj.scenarios.harvest_store import mean_absolute_error
 from swarm_mj.sweep import load_results
 
@@ -177,7 +178,8 @@ def _condition(study: Path, sweep: dict, row: pd.Series) -> dict:
 def extract(study: Path, outputs: list[Path], results: Path) -> None:
     """Add the runs of ``outputs`` to ``results``/runs.csv.gz and series.csv.gz (replacing the
     earlier rows of the same sweep, condition and seed; keeping the others, unless a sweep with
-    series ran another grid, whose run ids name other conditions: then it replaces them all)."""
+    series ran another grid, whose run ids name other conditions, or the output's storers search
+    otherwise than the committed rows' (``interface_search``): then it replaces them all)."""
     if not outputs:
         return
     results.mkdir(parents=True, exist_ok=True)
@@ -204,7 +206,9 @@ def extract(study: Path, outputs: list[Path], results: Path) -> None:
         key = set(zip(new.overrides, new.seed, strict=True))
         same = runs.sweep == sweep["name"]
         again = np.array([(o, s) in key for o, s in zip(runs.overrides, runs.seed, strict=True)], bool)
-        kept = runs[same & ~again]
+        # rows under another storers' search than the output's: the study's reading changed, they go
+        stale = ~runs.interface_search.isin(set(new.interface_search))
+        kept = runs[same & ~again & ~stale]
         if sweep["name"] in SERIES_SWEEPS and set(kept.run_id) & set(new.run_id):
             # another grid (a reduced design): its run ids name other conditions than the committed
             # rows of the same ids, whose series they would mix with: it replaces the sweep's rows
@@ -1747,61 +1751,82 @@ def _section_readings(
     return lines, status
 
 
-def _section_search(t: pd.DataFrame) -> tuple[list[str], dict]:
-    """The storers' search in the interface (``interface_search``): the sweep runs against the
-    default's (turn) runs of the same conditions, fixed allocations from fig8 and the method from
-    fig12 (asymmetric arena, robots starting in the store area)."""
+def _section_search(t: pd.DataFrame, default: str) -> tuple[list[str], dict]:
+    """The storers' search in the interface (``interface_search``): the runs of ``interface_search``
+    (the reading other than the ``default``) against the default's runs of the same conditions,
+    fixed allocations from fig8 and the method from fig12 (asymmetric arena, robots starting in the
+    store area)."""
     sub = t[t.sweep == "interface_search"]
     lines = ["## The storers' search in the interface (ours: the paper leaves it open)", ""]
     if sub.empty:
         return lines + ["(not run: `swarm-mj sweep runs/brutschy2012/interface_search.toml`)", ""], {}
-    turn = t[t.sweep.isin(["fig8", "fig12"]) & (t.arena == "asymmetric") & (t.start_zone == "store")]
+    other = "/".join(sorted(sub.interface_search.unique()))
+    base = t[t.sweep.isin(["fig8", "fig12"]) & (t.arena == "asymmetric") & (t.start_zone == "store")]
+    base = base[base.interface_search == default]
     lines += [
-        "A storer waiting in the interface that sees no harvester turns on the spot where it stopped (the "
-        'default, `interface_search = "turn"`, every other section\'s runs) or sweeps along the interface, '
-        'turning back at an obstacle ahead (`"sweep"`); the paper says only that it searches (Sect. 5.1). '
-        "Turning, a storer that stopped beyond its camera's 0.6 m from the harvesters waiting in the 2 m "
-        "long interface stays there until another robot comes by, which in a small swarm may be never. "
-        f"Sweep: {_runs_note(sub)}; turn: the same conditions' runs of `fig8` (fixed) and `fig12` (the "
-        "method). Median P (25/50/75 %):",
+        "A storer waiting in the interface that sees no harvester turns on the spot where it stopped "
+        '(`interface_search = "turn"`) or sweeps along the interface, turning back at an obstacle ahead '
+        '(`"sweep"`); the paper says only that it searches (Sect. 5.1). Turning, a storer that stopped beyond '
+        "its camera's 0.6 m from the harvesters waiting in the 2 m long interface stays there until another "
+        f"robot comes by, which in a small swarm may be never. The default is {default} (every other section's "
+        f"runs). {other.capitalize()}: {_runs_note(sub)}; {default}: the same conditions' runs of `fig8` (fixed) "
+        "and `fig12` (the method). Median P (25/50/75 %):",
         "",
         "| controller | N | N_s | P, turn | runs | P, sweep | runs |",
         "|---|---|---|---|---|---|---|",
     ]
     keys = ["controller", "N", "n_store"]
-    found = {}
+    found = {}  # condition -> (turn runs, sweep runs)
     for key, g in sub.groupby(keys, dropna=False):
         ctrl, n, ns = key
-        same = turn[(turn.controller == ctrl) & (turn.N == n)]
+        same = base[(base.controller == ctrl) & (base.N == n)]
         same = same[same.n_store == ns] if ctrl == "fixed_allocation" else same[same.sweep == "fig12"]
-        found[key] = (same, g)
+        found[key] = (same, g) if default == "turn" else (g, same)
+        turn, swept = found[key]
         lines.append(
-            f"| {ctrl} | {n} | {'–' if pd.isna(ns) else f'{ns:g}'} | {q(same.objects_collected, fmt='{:.0f}')} | "
-            f"{len(same)} | {q(g.objects_collected, fmt='{:.0f}')} | {len(g)} |"
+            f"| {ctrl} | {n} | {'–' if pd.isna(ns) else f'{ns:g}'} | {q(turn.objects_collected, fmt='{:.0f}')} | "
+            f"{len(turn)} | {q(swept.objects_collected, fmt='{:.0f}')} | {len(swept)} |"
         )
     summary = []
     for n in sorted({k[1] for k in found if k[0] == "fixed_allocation"}):
         pair = [pd.concat([found[k][i] for k in found if k[0] == "fixed_allocation" and k[1] == n]) for i in (0, 1)]
         if all(len(x) for x in pair):
             a, b = (fixed_allocations(x) for x in pair)
+            n_s = pair[1 if default == "turn" else 0].n_store
             summary.append(
-                f"P_max{n} {a['p_max']:.0f} → {b['p_max']:.0f}, R_opt {a['r_opt']:.2f} → {b['r_opt']:.2f} (sweep: "
-                f"N_s {pair[1].n_store.min():g}–{pair[1].n_store.max():g})"
+                f"P_max{n} {a['p_max']:.0f} → {b['p_max']:.0f}, R_opt {a['r_opt']:.2f} → {b['r_opt']:.2f} ({other}: "
+                f"N_s {n_s.min():g}–{n_s.max():g})"
             )
-    for key, (same, g) in found.items():
-        if key[0] == "interface_delay" and len(same):
-            summary.append(f"method N = {key[1]}: {_med(same.objects_collected):.0f} → {_med(g.objects_collected):.0f}")
+    for key, (turn, swept) in found.items():
+        if key[0] == "interface_delay" and len(turn) and len(swept):
+            summary.append(
+                f"method N = {key[1]}: {_med(turn.objects_collected):.0f} → {_med(swept.objects_collected):.0f}"
+            )
     lines += ["", "Turn → sweep, median P: " + "; ".join(summary) + ".", ""]
+    if default == "turn":
+        criterion = "a reading the paper leaves open: the default (turn) stays until every section is re-run with sweep"
+        reading = (
+            "sweeping along the interface, small swarms collect what turning on the spot leaves to chance "
+            "(turn → sweep, median P: " + "; ".join(summary) + "); every other section's runs turn"
+        )
+    else:
+        criterion = (
+            "a reading the paper leaves open: the default (sweep) is the one under which small swarms do not deadlock"
+        )
+        reading = (
+            "turning on the spot, small swarms deadlock where sweeping collects (turn → sweep, median P: "
+            + "; ".join(summary)
+            + "); every other section's runs sweep"
+        )
     status = {
         "search": (
             "the storers' search in the interface (ours)",
             'storers "search for a harvester ready to transfer" (Sect. 5.1)',
             "turn → sweep, median P: " + "; ".join(summary),
-            f"sweep: {_runs_note(sub)}; turn: `fig8`, `fig12`",
+            f"{other}: {_runs_note(sub)}; {default}: `fig8`, `fig12`",
             "–",
-            "a reading the paper leaves open: the default (turn) stays until every section is re-run with sweep",
-            "sweeping along the interface, small swarms collect what turning on the spot leaves to chance "
-            "(turn → sweep, median P: " + "; ".join(summary) + "); every other section's runs turn",
+            criterion,
+            reading,
         )
     }
     return lines, status
@@ -2111,6 +2136,9 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
     results = study / "results"
     extract(study, [Path(o) for o in outputs], results)
     everything, series = load_tables(results)
+    search = CONTROLLERS["interface_delay"].PARAMS["interface_search"]
+    # one reading of the storers' search for every section; the search section sets the other against it
+    everything = everything[(everything.interface_search == search) | (everything.sweep == "interface_search")]
     t = everything[everything.status == "ok"]
     t1_lines, st_t1, t1 = _section_table1(t, figures)
     # the asymmetric arena's R_opt and P_max18 for Figs. 11 and 13: ours from Table 1 where it was run
@@ -2128,7 +2156,7 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
         _section_fig13(t, series, figures, p_max),
         _section_first_role(t, series, r_opt, p_max),
         _section_readings(t, series, r_opt, p_max),
-        _section_search(t),
+        _section_search(t, search),
         _section_real_robots(t, series, figures),
         _section_fidelity(t),
     ]
