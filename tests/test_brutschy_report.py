@@ -524,7 +524,8 @@ def test_search_section_sets_each_sweep_condition_beside_the_turning_runs():
     ]
     t = pd.concat([turn.assign(controller="fixed_allocation"), sweep.assign(controller="fixed_allocation")])
     t = pd.concat([t, pd.DataFrame(method)], ignore_index=True)
-    lines, status = b12._section_search(t)
+    t["interface_search"] = np.where(t.sweep == "interface_search", "sweep", "turn")
+    lines, status = b12._section_search(t, "turn")
     assert "| fixed_allocation | 4 | 2 | 10/10/10 | 3 | 40/40/40 | 3 |" in lines
     assert "| interface_delay | 18 | – | 380/380/380 | 3 | 390/390/390 | 3 |" in lines
     assert (
@@ -532,3 +533,15 @@ def test_search_section_sets_each_sweep_condition_beside_the_turning_runs():
         == "turn → sweep, median P: P_max4 10 → 40, R_opt 0.25 → 0.50 (sweep: N_s 1–3); method N = 18: 380 → 390"
     )
     assert status["search"][4] == "–"
+    # the other way round (the default sweeps, interface_search.toml turns): turn still comes first
+    # (the same runs, each keeping its search, the sweeps' names swapped)
+    mirrored = t.assign(
+        sweep=np.where(t.sweep == "interface_search", np.where(t.N == 18, "fig12", "fig8"), "interface_search")
+    )
+    lines, status = b12._section_search(mirrored, "sweep")
+    assert "| fixed_allocation | 4 | 2 | 10/10/10 | 3 | 40/40/40 | 3 |" in lines
+    assert "| interface_delay | 18 | – | 380/380/380 | 3 | 390/390/390 | 3 |" in lines
+    assert (
+        status["search"][2]
+        == "turn → sweep, median P: P_max4 10 → 40, R_opt 0.25 → 0.50 (turn: N_s 1–3); method N = 18: 380 → 390"
+    )
