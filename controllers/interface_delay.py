@@ -219,10 +219,10 @@ class InterfaceDelay(Controller):
             ``switch_probability``).
         interface_search: how a storer waiting in the interface searches while it sees no
             harvester (the paper: it "search[es] for a harvester ready to transfer", Sect. 5.1):
-            "turn" (default: it turns on the spot where it stopped, so a harvester beyond its
-            camera's range stays unseen until another robot comes by) or "sweep" (it drives
-            along the interface, at right angles to the light, and turns back at an obstacle
-            ahead; the side it starts with alternates between robots).
+            "sweep" (default: it drives along the interface, at right angles to the light, and
+            turns back at an obstacle ahead; the side it starts with alternates between robots)
+            or "turn" (it turns on the spot where it stopped, so a harvester beyond its camera's
+            range stays unseen until another robot comes by: small swarms can deadlock).
         transfer_reach: centre distance at which a storer takes a harvester's object, m.
         delay_init: (low, high] of the uniform start values of the average delays, s.
         settle_time: s a harvester drives on into the interface before it stops to wait.
@@ -241,7 +241,7 @@ class InterfaceDelay(Controller):
         "n_store": None,
         "fold_switch_wait": False,
         "eq4": "printed",
-        "interface_search": "turn",
+        "interface_search": "sweep",
         "transfer_reach": 0.14,
         "delay_init": [0.0, 10.0],
         "settle_time": 1.0,
