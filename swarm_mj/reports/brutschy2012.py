@@ -1007,9 +1007,13 @@ def _section_fig8(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict, dict
     reason = "; ".join(
         (
             [
-                f"the best ratio lies elsewhere at {'; '.join(failed)} (in small swarms the optimum is that of "
-                "storers that turn on the spot and can wait out of the harvesters' sight: the storers' search "
-                "section)"
+                f"the best ratio lies elsewhere at {'; '.join(failed)}"
+                + (
+                    " (in small swarms the optimum is that of storers that turn on the spot and can wait out of "
+                    "the harvesters' sight: the storers' search section)"
+                    if (sub.interface_search == "turn").all()
+                    else ""
+                )
             ]
             if failed
             else []
@@ -1120,10 +1124,16 @@ def _section_fig12(t: pd.DataFrame, figures: Path, p_max_n: dict) -> tuple[list[
     if len(p_rel) > 1:
         checks.append(p_rel.iloc[0] < p_rel.median())
         if not checks[-1]:
+            turn = (sub.interface_search == "turn").all()
             reason = (
-                f"P / P_maxN at N = {p_rel.index[0]} is {p_rel.iloc[0]:.2f}: the fixed allocations behind P_maxN "
-                "collect less there than the method (their storers turn on the spot and can wait out of the "
-                "harvesters' sight: the storers' search section); few seeds per N (the paper ran 100)"
+                f"P / P_maxN at N = {p_rel.index[0]} is {p_rel.iloc[0]:.2f}"
+                + (
+                    ": the fixed allocations behind P_maxN collect less there than the method (their storers turn on "
+                    "the spot and can wait out of the harvesters' sight: the storers' search section)"
+                    if turn
+                    else ""
+                )
+                + "; few seeds per N (the paper ran 100)"
             )
         ours += (
             f"; P / P_maxN at N = {', '.join(str(n) for n in p_rel.index)}: "
