@@ -206,10 +206,11 @@ class InterfaceDelay(Controller):
         m, k, gamma: the method's shift, steepness and largest per-cycle probability (Eqs. 2-3).
         switch_cost: c_s, seconds a robot waits after switching.
         speed: cruise speed, m/s.
-        first_role: every robot's subtask at the start: "store" (all storers, the default: the
-            paper's simulated robots start in the nest, Sect. 5.1, which does not say their role),
-            "harvest" (all harvesters: the real robots, Sect. 6 and Fig. 14a) or "random" (half and
-            half at random; with an odd count the odd robot's role is drawn too).
+        first_role: every robot's subtask at the start: "harvest" (all harvesters, the default:
+            the paper's simulated robots start in the nest, Sect. 5.1, which does not say their
+            role; its real robots start as harvesters, Sect. 6 and Fig. 14a), "store" (all
+            storers) or "random" (half and half at random; with an odd count the odd robot's
+            role is drawn too). A fixed allocation is "store" with ``n_store``.
         n_store: storers at the start, the rest harvesters (with first_role "store" only; default:
             all).
         fold_switch_wait: whether a wait that ends in a switch updates d^ of the subtask left as a
@@ -237,7 +238,7 @@ class InterfaceDelay(Controller):
         "gamma": 0.01,
         "switch_cost": 30.0,
         "speed": 0.1,
-        "first_role": "store",
+        "first_role": "harvest",
         "n_store": None,
         "fold_switch_wait": False,
         "eq4": "printed",
@@ -633,7 +634,7 @@ class FixedAllocation(InterfaceDelay):
     """The interface-delay state machine with a fixed allocation: ``n_store`` storers, no
     switching (a Brutschy 2012 baseline)."""
 
-    PARAMS = {**InterfaceDelay.PARAMS, "mode": "fixed"}
+    PARAMS = {**InterfaceDelay.PARAMS, "mode": "fixed", "first_role": "store"}
 
 
 class SingleGroup(InterfaceDelay):

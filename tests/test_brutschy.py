@@ -20,6 +20,7 @@ from swarm_mj.controllers.interface_delay import (
     TO_SOURCE,
     WAIT_H,
     WAIT_S,
+    FixedAllocation,
     InterfaceDelay,
     cumulative_switch_probability,
     switch_probability,
@@ -206,13 +207,14 @@ def test_fold_switch_wait_folds_the_wait_into_the_subtask_left(role):
 
 def test_first_role():
     rt, rng = robot_type("sbot"), np.random.default_rng
-    assert InterfaceDelay.PARAMS["first_role"] == "store"
-    store = InterfaceDelay(6, rt, {}, rng(1))
+    assert InterfaceDelay.PARAMS["first_role"] == "harvest"
+    assert FixedAllocation.PARAMS["first_role"] == "store"  # its n_store storers, the rest harvesters
+    store = InterfaceDelay(6, rt, {"first_role": "store"}, rng(1))
     assert (store.role == STORE).all() and (store.state == TO_INTERFACE_S).all()
-    harvest = InterfaceDelay(6, rt, {"first_role": "harvest"}, rng(1))
+    harvest = InterfaceDelay(6, rt, {}, rng(1))
     assert (harvest.role == HARVEST).all() and (harvest.state == TO_SOURCE).all()
     np.testing.assert_array_equal(harvest.d_hat, store.d_hat)  # the same start delays
-    some = InterfaceDelay(6, rt, {"n_store": 2}, rng(1))
+    some = InterfaceDelay(6, rt, {"first_role": "store", "n_store": 2}, rng(1))
     np.testing.assert_array_equal(some.role, [STORE, STORE, HARVEST, HARVEST, HARVEST, HARVEST])
     # random: half and half, which robots drawn from the seed; an odd robot either way
     draws = [InterfaceDelay(18, rt, {"first_role": "random"}, rng(s)).role.copy() for s in range(20)]
@@ -372,7 +374,7 @@ def test_a_sweeping_storer_finds_harvesters_out_of_its_sight():
 
 @pytest.mark.slow
 def test_too_many_storers_end_with_fewer():
-    world, metrics = _run(["run.duration=600", "swarm.0.params.n_store=16"])
+    world, metrics = _run(["run.duration=600", "swarm.0.params.first_role=store", "swarm.0.params.n_store=16"])
     assert metrics.n_store.iloc[0] == 16
     assert metrics.n_store.iloc[-1] <= 13
     assert metrics.objects_collected.iloc[-1] > 10

@@ -165,13 +165,14 @@ def _hand_run(sweep: str, rid: str, fig: str, p: float, r: tuple[float, float], 
     return row, frame
 
 
-def _first_role_tables(f11: dict, f13: dict) -> tuple[pd.DataFrame, pd.DataFrame]:
+def _first_role_tables(f11: dict, f13: dict, default: str = "store") -> tuple[pd.DataFrame, pd.DataFrame]:
     """Runs and series of the first-role comparison by hand: per reading, Fig. 11 m = 50 runs
-    (P, constant R) and Fig. 13 runs (P, R before and after the move at 1800 s), 3 seeds each."""
+    (P, constant R) and Fig. 13 runs (P, R before and after the move at 1800 s), 3 seeds each;
+    the ``default``'s in fig11 and fig13, the others' in fig11_first and fig13_first."""
     rows, frames = [], []
     for fig, table in (("fig11", f11), ("fig13", f13)):
         for role, (p, r_pre, r_post) in table.items():
-            sweep = fig if role == "store" else f"{fig}_first"
+            sweep = fig if role == default else f"{fig}_first"
             for seed in (1, 2, 3):
                 row, frame = _hand_run(
                     sweep, f"{role}-s{seed}", fig, p, (r_pre, r_post), lambda t: 0.0,
@@ -189,7 +190,7 @@ def test_first_role_section_names_the_closest_reading_and_keeps_the_default():
     f11 = {"store": (360.0, 0.6, 0.6), "harvest": (272.0, 0.378, 0.378), "random": (360.0, 0.6, 0.6)}
     f13 = {"store": (300.0, 0.5, 0.5), "harvest": (300.0, 0.5, 0.5), "random": (372.0, 0.5, 0.67)}
     t, series = _first_role_tables(f11, f13)
-    lines, status = b12._section_first_role(t, series, 0.6, 400.0)
+    lines, status = b12._section_first_role(t, series, 0.6, 400.0, "store")
     text = "\n".join(lines)
     assert "| all harvesters | 0.68/0.68/0.68 | 0.222/0.222/0.222 |" in text
     assert "| half and half at random | 0.50/0.50/0.50 | 0.67/0.67/0.67 | 100% of 3 |" in text
@@ -200,8 +201,15 @@ def test_first_role_section_names_the_closest_reading_and_keeps_the_default():
     # one reading far closer on both figures: said to be clearly closer (the default is not changed here)
     f13["harvest"] = f13["random"]
     t, series = _first_role_tables(f11, f13)
-    _, status = b12._section_first_role(t, series, 0.6, 400.0)
+    _, status = b12._section_first_role(t, series, 0.6, 400.0, "store")
     assert status["first_role"][6].startswith("`harvest` (all harvesters) is clearly closer to the paper on both")
+    # the same runs with harvest the default (its runs in fig11 and fig13): it is the closest and stays
+    t, series = _first_role_tables(f11, f13, default="harvest")
+    lines, status = b12._section_first_role(t, series, 0.6, 400.0, "harvest")
+    assert "`harvest` (every robot a harvester, R = 0; the default, used by every other section)" in "\n".join(lines)
+    assert status["first_role"][6].endswith(
+        "no reading is clearly closer on both, so the default stays `harvest` (all harvesters)"
+    )
 
 
 def _readings_tables(f11: dict, f13: dict, f9: dict | None = None) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -247,7 +255,7 @@ def test_readings_section_counts_each_readings_checks():
     f11 = {("printed", False): good11, ("swapped", False): {**good11, 0.0: (324.0, 0.709, 0.709, 0)}}
     f13 = {("printed", False): (300.0, 0.5, 0.5, 0), ("swapped", False): (372.0, 0.5, 0.67, 0)}
     t, series = _readings_tables(f11, f13)
-    lines, status = b12._section_readings(t, series, 0.6, 400.0)
+    lines, status = b12._section_readings(t, series, 0.6, 400.0, "store")
     text = "\n".join(lines)
     assert "| Eq. 4 as printed (default) | 0.81 / 0.95 / 0.68 | 0.109 / 0.067 / 0.222 | 2 / 0 / 0 | 10 of 10 |" in text
     assert "| 0.50 → 0.50 | 0% of 3 | 0.75/0.75/0.75 | 0 of 2 |" in text
@@ -260,14 +268,14 @@ def test_readings_section_counts_each_readings_checks():
     f13[("swapped", False)] = f13[("printed", False)]
     f13[("printed", True)] = (372.0, 0.5, 0.67, 0)
     t, series = _readings_tables(f11, f13)
-    _, status = b12._section_readings(t, series, 0.6, 400.0)
+    _, status = b12._section_readings(t, series, 0.6, 400.0, "store")
     assert status["readings"][6].startswith("no reading holds more of the figures' checks than the default")
     assert "as printed, fold: Fig. 11 not run, Fig. 13 2 of 2" in status["readings"][6]
     # a tie on the checks: said, with Fig. 13's adaptation beside the default's
     f11[("swapped", False)] = good11
     f13[("printed", False)] = f13[("swapped", False)] = (372.0, 0.5, 0.6, 0)
     t, series = _readings_tables(f11, f13)
-    _, status = b12._section_readings(t, series, 0.6, 400.0)
+    _, status = b12._section_readings(t, series, 0.6, 400.0, "store")
     assert (
         "as many as the default hold Eq. 4 swapped (Fig. 13: R rose towards 0.67 in 100% of the runs against "
         in (status["readings"][6])
@@ -276,11 +284,11 @@ def test_readings_section_counts_each_readings_checks():
     # 10 + 20 * 50 / 100 = 20 s (within 22 +- 4), swapped at 10 + 20 * 10 / 20 = 20 s too, then at
     # 10 + 20 * 90 / 100 = 28 s (beyond)
     f9 = {("printed", False): (350.0, 350.0), ("swapped", False): (390.0, 310.0)}
-    lines, status = b12._section_readings(*_readings_tables(f11, f13, f9), 0.6, 400.0)
+    lines, status = b12._section_readings(*_readings_tables(f11, f13, f9), 0.6, 400.0, "store")
     assert [line.split(" | ")[-2] for line in lines if line.startswith("| Eq. 4")] == ["20.0 s", "20.0 s"]
     assert "Eq. 4 as printed (default): Fig. 11 10 of 10, Fig. 13 2 of 2, Fig. 9 1 of 1" in status["readings"][2]
     f9[("swapped", False)] = (310.0, 310.0)
-    lines, status = b12._section_readings(*_readings_tables(f11, f13, f9), 0.6, 400.0)
+    lines, status = b12._section_readings(*_readings_tables(f11, f13, f9), 0.6, 400.0, "store")
     assert [line.split(" | ")[-2] for line in lines if line.startswith("| Eq. 4 swapped")] == ["28.0 s"]
     assert "Eq. 4 swapped: Fig. 11 10 of 10, Fig. 13 2 of 2, Fig. 9 0 of 1" in status["readings"][2]
 

@@ -1342,9 +1342,14 @@ def _section_fig13(t: pd.DataFrame, series: pd.DataFrame, figures: Path, p_max: 
     return lines, status
 
 
-#: the readings of the robots' first role (the controller's ``first_role``), the default first
+#: the readings of the robots' first role (the controller's ``first_role``)
 FIRST_ROLES = ("store", "harvest", "random")
 FIRST_ROLE_TEXT = {"store": "all storers", "harvest": "all harvesters", "random": "half and half at random"}
+ROLE_START = {
+    "store": "every robot a storer, R = 1 at the start",
+    "harvest": "every robot a harvester, R = 0",
+    "random": "⌊N/2⌋ storers drawn at random, R = 0.5",
+}
 
 
 def _fig11_stats(runs: pd.DataFrame, series: pd.DataFrame, r_opt: float, p_max: float | None) -> dict:
@@ -1373,15 +1378,17 @@ def _med(values) -> float:
 
 
 def _section_first_role(
-    t: pd.DataFrame, series: pd.DataFrame, r_opt: float, p_max: float | None
+    t: pd.DataFrame, series: pd.DataFrame, r_opt: float, p_max: float | None, default: str
 ) -> tuple[list[str], dict]:
-    """The three readings of the robots' first role side by side on Fig. 11's m = 50 and Fig. 13,
+    """The three readings of the robots' first role side by side on Fig. 11's m = 50 and Fig. 13
+    (the ``default``'s runs from fig11 and fig13, the others' from fig11_first and fig13_first),
     and which comes closest to the paper."""
+    others = [r for r in FIRST_ROLES if r != default]
     lines = ["## The robots' first role: three readings on Fig. 11 (m = 50) and Fig. 13", ""]
-    f11 = {"store": t[(t.sweep == "fig11") & (t.m == 50)]}
-    f11_8 = {"store": t[(t.sweep == "fig11") & (t.m == 8)]}
-    f13 = {"store": t[t.sweep == "fig13"]}
-    for role in FIRST_ROLES[1:]:
+    f11 = {default: t[(t.sweep == "fig11") & (t.m == 50)]}
+    f11_8 = {default: t[(t.sweep == "fig11") & (t.m == 8)]}
+    f13 = {default: t[t.sweep == "fig13"]}
+    for role in others:
         f11[role] = t[(t.sweep == "fig11_first") & (t.m == 50) & (t.first_role == role)]
         f11_8[role] = t[(t.sweep == "fig11_first") & (t.m == 8) & (t.first_role == role)]
         f13[role] = t[(t.sweep == "fig13_first") & (t.first_role == role)]
@@ -1392,10 +1399,13 @@ def _section_first_role(
         return lines + ["(not run: `swarm-mj sweep runs/brutschy2012/fig11_first.toml`, `fig13_first.toml`)", ""], {}
     lines += [
         "The paper places the robots at random in the nest (Sect. 5.1) and does not say their first role. "
-        "The controller's `first_role` gives the readings the text allows: `store` (every robot a storer, R = 1 "
-        "at the start; the default, used by every other section), `harvest` (every robot a harvester, R = 0) "
-        "and `random` (⌊N/2⌋ storers drawn at random, R = 0.5). Everything else as in the Fig. 11 and Fig. 13 "
-        "sections (same seeds, so the robots' start positions and first d^ are the same in each reading).",
+        "The controller's `first_role` gives the readings the text allows: "
+        + ", ".join(
+            f"`{r}` ({ROLE_START[r]}" + ("; the default, used by every other section)" if r == default else ")")
+            for r in FIRST_ROLES
+        )
+        + ". Everything else as in the Fig. 11 and Fig. 13 sections (same seeds, so the robots' start positions "
+        "and first d^ are the same in each reading).",
         "",
     ]
     notes = [f"- {FIRST_ROLE_TEXT[r]} (`{r}`), Fig. 11 m = 50: {_runs_note(g)}" for r, g in f11.items()]
@@ -1408,8 +1418,8 @@ def _section_first_role(
     dist11, dist13 = {}, {}
     st11 = {}
     for m in (50, 8):
-        groups = {"store": t[(t.sweep == "fig11") & (t.m == m)]}
-        for role in FIRST_ROLES[1:]:
+        groups = {default: t[(t.sweep == "fig11") & (t.m == m)]}
+        for role in others:
             groups[role] = t[(t.sweep == "fig11_first") & (t.m == m) & (t.first_role == role)]
         groups = {r: g for r, g in groups.items() if len(g)}
         if not groups or (m != 50 and len(groups) < 2):
@@ -1444,11 +1454,11 @@ def _section_first_role(
             st11 = st
         else:
             lines += [
-                "m = 8: the largest difference from the default (store) in median P/P_max18 is "
-                + f"{max(abs(_med(v['p_rel']) - _med(st['store']['p_rel'])) for v in st.values()):.2f}"
+                f"m = 8: the largest difference from the default ({default}) in median P/P_max18 is "
+                + f"{max(abs(_med(v['p_rel']) - _med(st[default]['p_rel'])) for v in st.values()):.2f}"
                 + " and in median MAE "
-                + f"{max(abs(_med(v['mae']) - _med(st['store']['mae'])) for v in st.values()):.3f}"
-                + " (the Fig. 11 m = 8 criterion, ± 0.05 of the paper's quantiles, is judged on store only).",
+                + f"{max(abs(_med(v['mae']) - _med(st[default]['mae'])) for v in st.values()):.3f}"
+                + f" (the Fig. 11 m = 8 criterion, ± 0.05 of the paper's quantiles, is judged on {default} only).",
                 "",
             ]
     st13 = {}
@@ -1503,26 +1513,26 @@ def _section_first_role(
             d11 = f"{dist11[r]:.3f}" if r in dist11 else "–"
             d13 = f"{dist13[r]:.3f}" if r in dist13 else "–"
             p11 = p13 = "–"
-            if r != "store" and r in st11 and "store" in st11:
-                p11 = ", ".join(_mw(st11[r][k], st11["store"][k]) for k in ("p_rel", "mae"))
-            if r != "store" and r in st13 and "store" in st13:
-                p13 = ", ".join(_mw(st13[r][k], st13["store"][k]) for k in ("p_rel", "post"))
+            if r != default and r in st11 and default in st11:
+                p11 = ", ".join(_mw(st11[r][k], st11[default][k]) for k in ("p_rel", "mae"))
+            if r != default and r in st13 and default in st13:
+                p13 = ", ".join(_mw(st13[r][k], st13[default][k]) for k in ("p_rel", "post"))
             lines.append(f"| {FIRST_ROLE_TEXT[r]} | {d11} | {d13} | {p11} | {p13} |")
     best11 = min(dist11, key=dist11.get) if dist11 else None
     best13 = min(dist13, key=dist13.get) if dist13 else None
     clear = (
         best11 is not None
         and best11 == best13
-        and best11 != "store"
-        and "store" in dist11
-        and "store" in dist13
-        and dist11[best11] <= dist11["store"] / 2
-        and dist13[best13] <= dist13["store"] / 2
+        and best11 != default
+        and default in dist11
+        and default in dist13
+        and dist11[best11] <= dist11[default] / 2
+        and dist13[best13] <= dist13[default] / 2
     )
     if clear:
         verdict = (
             f"`{best11}` ({FIRST_ROLE_TEXT[best11]}) is clearly closer to the paper on both figures; the default "
-            "stays `store` in this report until every section is re-run with it"
+            f"stays `{default}` in this report until every section is re-run with it"
         )
     else:
         parts = []
@@ -1533,14 +1543,14 @@ def _section_first_role(
         verdict = (
             "closest to the paper: "
             + "; ".join(parts)
-            + "; no reading is clearly closer on both, so the default stays `store` (all storers)"
+            + f"; no reading is clearly closer on both, so the default stays `{default}` ({FIRST_ROLE_TEXT[default]})"
         )
     beats = []
-    for r in FIRST_ROLES[1:]:
+    for r in others:
         figs = [
             f
             for f, d in (("Fig. 11 m = 50", dist11), ("Fig. 13", dist13))
-            if r in d and "store" in d and d[r] < d["store"]
+            if r in d and default in d and d[r] < d[default]
         ]
         if figs:
             beats.append(f"`{r}` on {' and '.join(figs)}")
@@ -1555,14 +1565,14 @@ def _section_first_role(
     if best11:
         each = "; ".join(f"{r} {_med(v['p_rel']):.2f}, {_med(v['mae']):.3f}" for r, v in st11.items())
         ours.append(f"Fig. 11 m = 50 (median P/P_max18, MAE): {each}; closest: {best11}")
-        others = [r for r in st11 if r != "store"]
-        if others:
+        ran = [r for r in st11 if r != default]
+        if ran:
             notes["fig11_m50"] = (
                 "; first role "
                 + ", ".join(
-                    f"{r}: P/P_max18 {q(st11[r]['p_rel'])}, MAE {q(st11[r]['mae'], fmt='{:.3f}')}" for r in others
+                    f"{r}: P/P_max18 {q(st11[r]['p_rel'])}, MAE {q(st11[r]['mae'], fmt='{:.3f}')}" for r in ran
                 ),
-                "; first role " + ", ".join(f"{r}: {_runs_note(st11[r]['runs'])}" for r in others),
+                "; first role " + ", ".join(f"{r}: {_runs_note(st11[r]['runs'])}" for r in ran),
             )
     if best13:
         each = "; ".join(
@@ -1572,16 +1582,16 @@ def _section_first_role(
         ours.append(
             f"Fig. 13 (median R before → end, share of runs where R rose, median P/P_max18): {each}; closest: {best13}"
         )
-        others = [r for r in st13 if r != "store"]
-        if others:
+        ran = [r for r in st13 if r != default]
+        if ran:
             notes["fig13"] = (
                 "; first role "
                 + ", ".join(
                     f"{r}: R rose in {st13[r]['share']:.0%} (end R {q(st13[r]['post'])}), "
                     f"P/P_max18 {q(st13[r]['p_rel'])}"
-                    for r in others
+                    for r in ran
                 ),
-                "; first role " + ", ".join(f"{r}: {_runs_note(st13[r]['sub'])}" for r in others),
+                "; first role " + ", ".join(f"{r}: {_runs_note(st13[r]['sub'])}" for r in ran),
             )
     runs_txt = "; ".join(
         f"{fig}: " + ", ".join(f"`{r}` {_plural(len(g), 'runs')}" for r, g in d.items())
@@ -1595,8 +1605,8 @@ def _section_first_role(
         "; ".join(ours),
         runs_txt,
         "–",
-        "the reading closest to the paper by the distances of the first-role section; the default (store) stays "
-        "unless another is clearly closer on both figures",
+        f"the reading closest to the paper by the distances of the first-role section; the default ({default}) "
+        "stays unless another is clearly closer on both figures",
         verdict,
         notes,
     )
@@ -1618,15 +1628,16 @@ READING_SWEEPS = {
 }
 
 
-def _reading_runs(t: pd.DataFrame, fig: str, reading: tuple[str, bool]) -> pd.DataFrame:
-    """The runs of one figure with one reading of the method (every robot first a storer)."""
+def _reading_runs(t: pd.DataFrame, fig: str, reading: tuple[str, bool], role: str) -> pd.DataFrame:
+    """The runs of one figure with one reading of the method (every robot's first role ``role``,
+    the default)."""
     eq4, fold = reading
     sweeps = READING_SWEEPS[fig][:1] if reading == ("printed", False) else READING_SWEEPS[fig][1:]
-    return t[t.sweep.isin(sweeps) & (t.eq4 == eq4) & (t.fold_switch_wait == fold) & (t.first_role == "store")]
+    return t[t.sweep.isin(sweeps) & (t.eq4 == eq4) & (t.fold_switch_wait == fold) & (t.first_role == role)]
 
 
 def _section_readings(
-    t: pd.DataFrame, series: pd.DataFrame, r_opt: float, p_max: float | None
+    t: pd.DataFrame, series: pd.DataFrame, r_opt: float, p_max: float | None, role: str
 ) -> tuple[list[str], dict]:
     """The method's two open readings (Eq. 4's direction, a switch's wait folded into d^) on
     Fig. 11 (m = 0, 8, 50), Fig. 13 and Fig. 9 (the method's runs against fig9's single group),
@@ -1635,9 +1646,9 @@ def _section_readings(
     found = {}
     single = t[(t.sweep == "fig9") & (t.controller == "single_group")]
     for reading in READINGS:
-        f11 = _reading_runs(t, "fig11", reading)
-        f13 = _reading_runs(t, "fig13", reading)
-        f9 = _reading_runs(t, "fig9", reading)
+        f11 = _reading_runs(t, "fig11", reading, role)
+        f13 = _reading_runs(t, "fig13", reading, role)
+        f9 = _reading_runs(t, "fig9", reading, role)
         f9 = f9[f9.controller == "interface_delay"]
         if len(f11) or len(f13) or len(f9):
             found[reading] = (f11, f13, f9)
@@ -2146,7 +2157,7 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
     results = study / "results"
     extract(study, [Path(o) for o in outputs], results)
     everything, series = load_tables(results)
-    search = CONTROLLERS["interface_delay"].PARAMS["interface_search"]
+    search, role = (CONTROLLERS["interface_delay"].PARAMS[k] for k in ("interface_search", "first_role"))
     # one reading of the storers' search for every section; the search section sets the other against it
     everything = everything[(everything.interface_search == search) | (everything.sweep == "interface_search")]
     t = everything[everything.status == "ok"]
@@ -2164,8 +2175,8 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
         _section_fig11(t, series, figures, r_opt, p_max),
         _section_fig12(t, figures, p_max_n),
         _section_fig13(t, series, figures, p_max),
-        _section_first_role(t, series, r_opt, p_max),
-        _section_readings(t, series, r_opt, p_max),
+        _section_first_role(t, series, r_opt, p_max, role),
+        _section_readings(t, series, r_opt, p_max, role),
         _section_search(t, search),
         _section_real_robots(t, series, figures),
         _section_fidelity(t),
