@@ -202,7 +202,11 @@ def test_first_role_section_names_the_closest_reading_and_keeps_the_default():
     f13["harvest"] = f13["random"]
     t, series = _first_role_tables(f11, f13)
     _, status = b12._section_first_role(t, series, 0.6, 400.0, "store")
-    assert status["first_role"][6].startswith("`harvest` (all harvesters) is clearly closer to the paper on both")
+    verdict = status["first_role"][6]
+    assert "; `harvest` (all harvesters) is clearly closer to the paper on both" in verdict
+    # Fig. 13's two checks (R rose in 80 %, P/P_max18 0.93) hold for harvest and random, not store (no m = 8 runs)
+    assert verdict.startswith("checks held (Fig. 11 m = 8 and 50, Fig. 13): `store` 0/0, 0/2, `harvest` 0/0, 2/2, ")
+    assert "`harvest` holds more than the default, which stays `store`" in verdict
     # the same runs with harvest the default (its runs in fig11 and fig13): it is the closest and stays
     t, series = _first_role_tables(f11, f13, default="harvest")
     lines, status = b12._section_first_role(t, series, 0.6, 400.0, "harvest")

@@ -832,7 +832,8 @@ def _section_fig11(
     lines += [
         f"{_runs_note(sub)}. P/P_max18 at 60 min with our P_max18 = {pm}; MAE (Eq. 6, R every 5 s) against our "
         f"R_opt = {r_opt:.2f}{'' if p_max else ' (the arena ratio: Table 1 not run)'} and against the paper's 0.67; "
-        "the robots start as storers (R = 1); S_2min: the switches in each 2-min window, pooled over "
+        f"first role: {', '.join(f'{ROLE_START[r]} (`{r}`)' for r in sorted(set(sub.first_role)))}; "
+        "S_2min: the switches in each 2-min window, pooled over "
         "the windows of all runs (the paper's box plots give no numbers); S_tot: all switches in 60 min.",
         "",
         "| m | P/P_max18 ours | paper | MAE ours (our R_opt) | MAE ours (0.67) | paper | S_2min ours "
@@ -901,10 +902,12 @@ def _section_fig11(
         gap_ours, gap_paper = med[8][0] - med[m][0], PAPER["fig11"][8]["p_rel"][1] - ref["p_rel"][1]
         gap = f" (gap to m = 8 in median P/P_max18: {gap_ours:.2f}; the paper's: {gap_paper:.2f})"
         caveat = ""
+        # the reason written for m = 50 is that of robots starting as storers
+        why = REASONS[f"fig11_m{m}"] if m == 0 or set(sub.first_role) == {"store"} else "see the first-role section"
         if all(checks) and gap_ours < gap_paper / 2:
             caveat = (
                 f"the ordering holds, but the gap to m = 8 ({gap_ours:.2f}) is less than half the paper's "
-                f"({gap_paper:.2f}): {REASONS[f'fig11_m{m}']}"
+                f"({gap_paper:.2f}): {why}"
             )
         status[f"fig11_m{m}"] = (
             f"Fig. 11, {label}",
@@ -913,7 +916,7 @@ def _section_fig11(
             note,
             _verdict(sum(checks), len(checks)),
             crit,
-            "",
+            "" if all(checks) else why,
             caveat,
         )
     return lines, status
@@ -1416,7 +1419,7 @@ def _section_first_role(
     status = {}
     pm = "–" if p_max is None else f"{p_max:.1f}"
     dist11, dist13 = {}, {}
-    st11 = {}
+    st11, st_m = {}, {}
     for m in (50, 8):
         groups = {default: t[(t.sweep == "fig11") & (t.m == m)]}
         for role in others:
@@ -1450,6 +1453,7 @@ def _section_first_role(
             "| | (box plots) | | | 100 |",
             "",
         ]
+        st_m[m] = st
         if m == 50:
             st11 = st
         else:
@@ -1545,6 +1549,27 @@ def _section_first_role(
             + "; ".join(parts)
             + f"; no reading is clearly closer on both, so the default stays `{default}` ({FIRST_ROLE_TEXT[default]})"
         )
+    # the figures' own checks per reading: Fig. 11 m = 8's six quantiles and m = 50's two orderings
+    # against m = 8 (of the same first role), Fig. 13's two
+    held = {}
+    for r in FIRST_ROLES:
+        s11 = {m: st_m[m][r] for m in (8, 50) if r in st_m.get(m, {})}
+        c11 = [c for cs in fig11_checks(s11)[1].values() for c in cs] if len(s11) == 2 else []
+        c13 = fig13_checks(st13[r]) if r in st13 else []
+        if c11 or c13:
+            held[r] = (sum(c11), len(c11), sum(c13), len(c13))
+    if default in held:
+        complete = [r for r in held if held[r][1::2] == held[default][1::2]]
+        best = max(complete, key=lambda r: held[r][0] + held[r][2])
+        each = ", ".join(f"`{r}` {h[0]}/{h[1]}, {h[2]}/{h[3]}" for r, h in held.items())
+        more = best != default and sum(held[best][::2]) > sum(held[default][::2])
+        checks = f"checks held (Fig. 11 m = 8 and 50, Fig. 13): {each}; " + (
+            f"`{best}` holds more than the default, which stays `{default}` in this report until every section is "
+            "re-run with it"
+            if more
+            else f"no reading holds more than the default, `{default}`"
+        )
+        verdict = checks + "; " + verdict
     beats = []
     for r in others:
         figs = [
@@ -1605,8 +1630,9 @@ def _section_first_role(
         "; ".join(ours),
         runs_txt,
         "–",
-        f"the reading closest to the paper by the distances of the first-role section; the default ({default}) "
-        "stays unless another is clearly closer on both figures",
+        f"the reading that holds the most of Fig. 11's (m = 8, 50) and Fig. 13's checks, and the closest by the "
+        f"distances of the first-role section; the default ({default}) stays unless another holds more checks or is "
+        "clearly closer on both figures",
         verdict,
         notes,
     )
