@@ -588,6 +588,19 @@ def _harvest(i, best_o, vl, vr, sense, params):
 
 
 @numba.njit(cache=True, nogil=True)
+def _sweep_goal(i, side, light, white, light_grey, sense, params):
+    """A sweeping storer's goal bearing along the interface on ``side`` (at 45 degrees back in
+    when it is off the interface's floor) and its bearing around what the proximity ring sees."""
+    along = wrap_one(light + side * 0.5 * np.pi)
+    goal = along
+    if white:  # the interface lies towards the light
+        goal = wrap_one(along - side * 0.25 * np.pi)
+    elif light_grey:  # ... away from it
+        goal = wrap_one(along + side * 0.25 * np.pi)
+    return goal, _avoiding(i, goal, sense, params)
+
+
+@numba.njit(cache=True, nogil=True)
 def _wait_s(i, r, best_y, white, light_grey, light, sense, params):
     """Robot i (record r) waiting as a storer: (left, right, close), close: it stops and grips."""
     # storers in the interface look for a waiting harvester (a yellow blob), or for the
@@ -611,14 +624,14 @@ def _wait_s(i, r, best_y, white, light_grey, light, sense, params):
             if ahead and sense.proximity[i, j] < 0.5 * params.proximity_range:
                 side = -side
                 r.search_side = side
-                along = wrap_one(along + np.pi)
                 break
-        goal = along
-        if white:  # the interface lies towards the light
-            goal = wrap_one(along - side * 0.25 * np.pi)
-        elif light_grey:  # ... away from it
-            goal = wrap_one(along + side * 0.25 * np.pi)
-        bearing = _avoiding(i, goal, sense, params)
+        goal, bearing = _sweep_goal(i, side, light, white, light_grey, sense, params)
+        if abs(goal) < 0.5 * np.pi and abs(bearing) > 0.5 * np.pi:
+            # the way ahead is blocked (a wall the goal leads into at 45 degrees, nearer than the
+            # obstacle check sees): the other way, else the robot turns on the spot for ever
+            side = -side
+            r.search_side = side
+            goal, bearing = _sweep_goal(i, side, light, white, light_grey, sense, params)
         if abs(bearing) > 0.5 * np.pi:  # behind: turn the same way every cycle (no dithering about +-180 deg)
             bearing = side * abs(bearing)
         vl, vr = steer_one(bearing, 0.5 * params.speed, TURN_CRUISE)

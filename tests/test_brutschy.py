@@ -111,7 +111,7 @@ def test_controller_switching_follows_eq_1_with_unequal_delays(eq4):
     """Storers with d^_s = 4 s and d^_h = 2 s, waiting: the share switched after q cycles
     matches Eq. 1 under the chosen reading of Eq. 4 (and not under the other one)."""
     n, dt = 20000, 0.2
-    params = {"m": 8, "k": 1, "delay_init": [0.0, 1.0], "eq4": eq4}
+    params = {"m": 8, "k": 1, "delay_init": [0.0, 1.0], "eq4": eq4, "first_role": "store"}
     ctrl = InterfaceDelay(n, robot_type("sbot"), params, np.random.default_rng(12))
     ctrl.d_hat[:, HARVEST], ctrl.d_hat[:, STORE] = 2.0, 4.0
     ctrl.state[:] = WAIT_S
