@@ -282,7 +282,7 @@ def test_report_mae_of_a_hand_made_series(tmp_path):
                            "switches": [0.0, 1.0, 2.0, 4.0]})  # fmt: skip
     table = pd.DataFrame({"sweep": ["fig11"], "run_id": ["r1"], "overrides": ['{"swarm.0.params.m": 8}'], "m": [8.0],
                           "objects_collected": [3.0], "mae": [0.123], "switches_total": [4.0], "seed": [1],
-                          "duration_min": [60], "fidelity": ["fast"]})  # fmt: skip
+                          "duration_min": [60], "fidelity": ["fast"], "first_role": ["harvest"]})  # fmt: skip
     lines, _ = _section_fig11(table, series, tmp_path, r_opt=0.5, p_max=3.0)
     row = next(line for line in lines if line.startswith("| 8 |")).split("|")
     assert row[4].strip() == "0.250/0.250/0.250"  # MAE ours (our R_opt), from the series
