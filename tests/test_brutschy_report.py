@@ -342,6 +342,7 @@ def _fig12_runs(per_robot: dict[int, list[float]]) -> pd.DataFrame:
             "duration_min": 60.0,
             "start_zone": "store",
             "fidelity": "fast",
+            "interface_search": "sweep",
         }
         for n, values in per_robot.items()
         for seed, v in enumerate(values, 1)
@@ -391,6 +392,7 @@ def _fig8_runs(curves: dict[int, list[float]], arena: str = "asymmetric") -> pd.
             "duration_min": 60.0,
             "start_zone": "store",
             "fidelity": "fast",
+            "interface_search": "sweep",
         }
         for n, ps in curves.items()
         for k, p in enumerate(ps, 1)
