@@ -110,28 +110,40 @@ def test_extract_replaces_the_runs_it_ran_again_and_keeps_the_others(tmp_path):
     assert len(series) == 721 and set(series.run_id) == set(runs.run_id)
 
 
-def test_the_report_reads_one_storers_search_and_a_new_one_replaces_the_old(tmp_path):
-    """Every section reads the runs of the default ``interface_search``; a sweep's output under
-    another search replaces all of that sweep's committed rows, not only those of its seeds."""
+def test_the_report_reads_one_storers_search_and_the_tables_keep_only_it(tmp_path):
+    """Every section reads the runs of the default ``interface_search``; rows of the other search
+    leave the tables (outside the interface_search sweep, the comparison)."""
     default = CONTROLLERS["interface_delay"].PARAMS["interface_search"]
     other = next(s for s in INTERFACE_SEARCHES if s != default)
     study = tmp_path / "brutschy2012"
     shutil.copytree(STUDY, study)
     shutil.rmtree(study / "results", ignore_errors=True)
-    first = _fake_output(tmp_path / "a", [1, 2, 3], [0.0, 8.0], 100.0, search=other)
+    first = _fake_output(tmp_path / "a", [1, 2, 3], [0.0, 8.0], 100.0, search=default)
     assert cli("report", study, "--from", first, "--figures", tmp_path / "f") == 0
-    runs, _ = b12.load_tables(study / "results")
-    assert len(runs) == 6 and set(runs.interface_search) == {other}
-    text = (study / "REPORT.md").read_text()
-    assert "| Fig. 11, m = 8 | – | – | – | not run | – |" in text and "--out OUT/fig11 " not in text
-    # seed 4, whose run ids the committed rows do not have (else the grid rule above replaces them)
-    second = _fake_output(tmp_path / "b", [4], [0.0, 8.0], 200.0, search=default)
+    runs, series = b12.load_tables(study / "results")
+    assert len(runs) == 6 and set(runs.interface_search) == {default} and len(series) == 6 * 721
+    assert "--out OUT/fig11 " in (study / "REPORT.md").read_text()
+    # the other search at seed 4: its rows go, the default's stay
+    second = _fake_output(tmp_path / "b", [4], [0.0, 8.0], 200.0, search=other)
     assert cli("report", study, "--from", second, "--figures", tmp_path / "f") == 0
     runs, series = b12.load_tables(study / "results")
-    assert len(runs) == 2 and set(runs.interface_search) == {default} and set(runs.objects_collected) == {204.0}
-    assert set(series.run_id) == set(runs.run_id)
-    text = (study / "REPORT.md").read_text()
-    assert "| Fig. 11, m = 8 | – | – | – | not run | – |" not in text and "--out OUT/fig11 " in text
+    assert len(runs) == 6 and set(runs.interface_search) == {default} and 204.0 not in set(runs.objects_collected)
+    assert set(series.run_id) == set(runs.run_id) and len(series) == 6 * 721
+    # committed rows of another sweep under the other search (from before a change of the default)
+    # are dropped at the next extract, with their series; those of the interface_search sweep stay
+    runs, series = b12.load_tables(study / "results")
+    old = pd.concat(
+        [runs.assign(sweep=name, interface_search=other) for name in ("fig11_readings", "interface_search")]
+    )
+    pd.concat([runs, old]).to_csv(study / "results" / "runs.csv.gz", index=False)
+    pd.concat([series, series.assign(sweep="fig11_readings")]).to_csv(study / "results" / "series.csv.gz", index=False)
+    b12.extract(study, [first], study / "results")
+    runs, series = b12.load_tables(study / "results")
+    assert runs.groupby("sweep").interface_search.unique().map(list).to_dict() == {
+        "fig11": [default],
+        "interface_search": [other],
+    }
+    assert set(series.sweep) == {"fig11"}
 
 
 def test_switches_per_two_minute_window_by_hand():

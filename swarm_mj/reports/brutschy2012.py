@@ -178,8 +178,9 @@ def _condition(study: Path, sweep: dict, row: pd.Series) -> dict:
 def extract(study: Path, outputs: list[Path], results: Path) -> None:
     """Add the runs of ``outputs`` to ``results``/runs.csv.gz and series.csv.gz (replacing the
     earlier rows of the same sweep, condition and seed; keeping the others, unless a sweep with
-    series ran another grid, whose run ids name other conditions, or the output's storers search
-    otherwise than the committed rows' (``interface_search``): then it replaces them all)."""
+    series ran another grid, whose run ids name other conditions: then it replaces them all). Rows
+    whose storers search otherwise than the default (``interface_search``), outside the sweep of
+    that name, are dropped: no section reads them."""
     if not outputs:
         return
     results.mkdir(parents=True, exist_ok=True)
@@ -206,9 +207,7 @@ def extract(study: Path, outputs: list[Path], results: Path) -> None:
         key = set(zip(new.overrides, new.seed, strict=True))
         same = runs.sweep == sweep["name"]
         again = np.array([(o, s) in key for o, s in zip(runs.overrides, runs.seed, strict=True)], bool)
-        # rows under another storers' search than the output's: the study's reading changed, they go
-        stale = ~runs.interface_search.isin(set(new.interface_search))
-        kept = runs[same & ~again & ~stale]
+        kept = runs[same & ~again]
         if sweep["name"] in SERIES_SWEEPS and set(kept.run_id) & set(new.run_id):
             # another grid (a reduced design): its run ids name other conditions than the committed
             # rows of the same ids, whose series they would mix with: it replaces the sweep's rows
@@ -219,6 +218,19 @@ def extract(study: Path, outputs: list[Path], results: Path) -> None:
             [series[(series.sweep != sweep["name"]) | ~series.run_id.isin(dropped | set(new.run_id))]]
             + ([pd.concat(frames)[SERIES_COLUMNS]] if frames else [])
         )
+    # rows no section reads (another storers' search than the default's, outside the search
+    # section's own sweep) leave the tables; the git history keeps them
+    search = CONTROLLERS["interface_delay"].PARAMS["interface_search"]
+    unread = (runs.interface_search != search) & (runs.sweep != "interface_search")
+    if unread.any():
+        gone = runs[unread]
+        print(
+            f"dropped {len(gone)} rows whose storers search otherwise than the default ({search}): "
+            + ", ".join(f"{k} {v}" for k, v in gone.sweep.value_counts().sort_index().items())
+        )
+        runs = runs[~unread]
+        key = set(zip(gone.sweep, gone.run_id, strict=True)) - set(zip(runs.sweep, runs.run_id, strict=True))
+        series = series[[k not in key for k in zip(series.sweep, series.run_id, strict=True)]]
     # numeric columns as numbers (an empty start frame would make them objects, written unrounded)
     runs = runs.astype({c: float for c in FLOAT_COLUMNS}).astype({"N": int, "seed": int})
     series = series.astype({c: float for c in SERIES_COLUMNS[2:]})
