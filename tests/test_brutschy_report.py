@@ -134,6 +134,8 @@ def test_the_report_reads_one_storers_search_and_the_tables_keep_only_it(tmp_pat
     runs, series = b12.load_tables(study / "results")
     old = pd.concat(
         [runs.assign(sweep=name, interface_search=other) for name in ("fig11_readings", "interface_search")]
+        # the interface_search sweep's rows of the default search: no section reads them either
+        + [runs.assign(sweep="interface_search", interface_search=default, overrides="{}")]
     )
     pd.concat([runs, old]).to_csv(study / "results" / "runs.csv.gz", index=False)
     pd.concat([series, series.assign(sweep="fig11_readings")]).to_csv(study / "results" / "series.csv.gz", index=False)

@@ -218,10 +218,10 @@ def extract(study: Path, outputs: list[Path], results: Path) -> None:
             [series[(series.sweep != sweep["name"]) | ~series.run_id.isin(dropped | set(new.run_id))]]
             + ([pd.concat(frames)[SERIES_COLUMNS]] if frames else [])
         )
-    # rows no section reads (another storers' search than the default's, outside the search
-    # section's own sweep) leave the tables; the git history keeps them
+    # rows no section reads (another storers' search than the default's outside the search
+    # section's own sweep, the default's inside it) leave the tables; the git history keeps them
     search = CONTROLLERS["interface_delay"].PARAMS["interface_search"]
-    unread = (runs.interface_search != search) & (runs.sweep != "interface_search")
+    unread = _unread(runs, search)
     if unread.any():
         gone = runs[unread]
         print(
@@ -239,6 +239,12 @@ def extract(study: Path, outputs: list[Path], results: Path) -> None:
     runs.to_csv(runs_path, index=False, float_format="%.6g", compression=gz)
     series = series.sort_values(["sweep", "run_id", "t"], kind="stable")
     series.to_csv(series_path, index=False, float_format="%.6g", compression=gz)
+
+
+def _unread(runs: pd.DataFrame, search: str) -> pd.Series:
+    """The rows no section reads: every section reads the default storers' ``search``, but the
+    search section's own sweep (``interface_search``) the other one, to set beside it."""
+    return (runs.interface_search == search) == (runs.sweep == "interface_search")
 
 
 def load_tables(results: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -2197,7 +2203,7 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
     everything, series = load_tables(results)
     search, role = (CONTROLLERS["interface_delay"].PARAMS[k] for k in ("interface_search", "first_role"))
     # one reading of the storers' search for every section; the search section sets the other against it
-    everything = everything[(everything.interface_search == search) | (everything.sweep == "interface_search")]
+    everything = everything[~_unread(everything, search)]
     t = everything[everything.status == "ok"]
     t1_lines, st_t1, t1 = _section_table1(t, figures)
     # the asymmetric arena's R_opt and P_max18 for Figs. 11 and 13: ours from Table 1 where it was run
