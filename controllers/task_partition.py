@@ -49,6 +49,11 @@ UNIFORM, KNOWN_MEAN, FIRST_MEASURED = range(3)
 #: travelled, or the next shorter one (the longest L_i not beyond it).
 NEST_INDEX_MODES = ("nearest", "shorter")
 NEAREST, SHORTER = range(2)
+#: What a trip with L_np that reached the nest updates (``np_update``): L_np itself, with the
+#: distance travelled as its length in Eq. 4, or the index recomputed from that distance like any
+#: trip's, with D̂ as L_np's length.
+NP_UPDATE_MODES = ("own", "recomputed")
+OWN, RECOMPUTED = range(2)
 #: Where the drawn grip time starts (``grip_time_from``): when the robot has reached the object
 #: (the wait is added after the approach), or when it perceived it (the approach is part of it).
 GRIP_TIME_FROM = ("arrival", "perception")
@@ -98,6 +103,7 @@ MEMORY = np.dtype(
         ("lost", np.int32),  # times lost so far
         ("rw_time", np.float64),  # random walk so far, s (lost or searching before any object)
         ("t_seen", np.float64),  # s since the object approached or gripped now was perceived
+        ("travelled", np.float64),  # the estimated distance from the pick-up point to the nest on this trip, m
         ("sel_updates", np.int32),  # cost_based: updates the selected entry had had when it was selected
         ("sel_fewest", np.bool_),  # cost_based: the selected entry had the fewest updates of the table
     ],
@@ -210,6 +216,7 @@ class Params(NamedTuple):
     initial_cost_mode: int  # UNIFORM, KNOWN_MEAN or FIRST_MEASURED
     ignore_objects_on_return: bool  # objects count only from the neighbourhood search on
     nest_index: int  # NEAREST or SHORTER
+    np_update: int  # OWN or RECOMPUTED
 
 
 class Outputs(NamedTuple):
@@ -238,12 +245,18 @@ class TaskPartition(Controller):
             by the first measured C̄ of Eq. 4 when it comes): costs on the scale of measured ones;
             or "first_measured" (an entry's first measured C̄ replaces its random draw instead of
             being averaged into it by Eq. 3: the draws only order the untried entries).
-        ignore_objects_on_return: false: a returning robot takes objects again once within
-            search_radius of its target; true: it ignores every object until the neighbourhood
-            search at the target starts (within 0.1 m of it).
-        nest_index: the index recomputed at the nest from the distance travelled (cost_based):
-            "nearest" (the L_i nearest to it) or "shorter" (the next shorter L_i: the longest not
-            beyond it, at least L_1); L_np either way when the distance exceeds every L_i.
+        ignore_objects_on_return: true (Pini 2013, Fig. 4): a returning robot ignores every object
+            until the neighbourhood search at the target starts (within 0.1 m of it); false: it
+            takes objects again once within search_radius of its target.
+        nest_index: the index recomputed at the nest from the distance travelled when the selected
+            L_i was not reached (cost_based): "nearest" (the L_i nearest to it) or "shorter" (the
+            next shorter L_i: the longest not beyond it, at least L_1); L_np either way when the
+            distance exceeds every L_i.
+        np_update: what a trip with L_np updates (cost_based): "own" (L_np, its length in Eq. 4
+            the distance travelled to the nest, at least Δ, or D̂ if the nest was not reached) or
+            "recomputed" (the index recomputed from the distance travelled like an L_i trip's;
+            L_np's length D̂). With "recomputed" an L_np trip shorter than the longest L_i updates
+            an L_i, so once D̂ exceeds the trips' length by Δ / 2, L_np's cost is never updated.
         grip_time_from: "arrival" (the drawn grip time is waited after the robot reached the
             object) or "perception" (the draw spans from the moment the object was perceived to
             the grip, as the paper's samples do: the wait after arriving is the draw less the time
@@ -269,8 +282,9 @@ class TaskPartition(Controller):
         "epsilon": 0.0,
         "initial_cost": [0.0, 1.0],
         "initial_cost_mode": "uniform",
-        "ignore_objects_on_return": False,
+        "ignore_objects_on_return": True,
         "nest_index": "nearest",
+        "np_update": "own",
         "grip_time_from": "arrival",
         "random_init_margin": 0.1,
         "speed": 0.1,
@@ -320,7 +334,11 @@ class TaskPartition(Controller):
             raise ValueError(
                 f"controller param ignore_objects_on_return = {full['ignore_objects_on_return']!r}: true or false"
             )
-        for key, allowed in (("nest_index", NEST_INDEX_MODES), ("grip_time_from", GRIP_TIME_FROM)):
+        for key, allowed in (
+            ("nest_index", NEST_INDEX_MODES),
+            ("np_update", NP_UPDATE_MODES),
+            ("grip_time_from", GRIP_TIME_FROM),
+        ):
             if full[key] not in allowed:
                 raise ValueError(f"controller param {key} = {full[key]!r}: allowed {', '.join(allowed)}")
         lo, hi = full["initial_cost"]
@@ -354,6 +372,7 @@ class TaskPartition(Controller):
         m["new_from"][ids] = -1
         m["n_L"][ids] = 1
         m["best_dist"][ids] = np.inf
+        m["travelled"][ids] = -1.0
         m["state"][ids] = EXPLORE
         self.cost[ids] = 0.0
         self.updates[ids] = 0
@@ -433,6 +452,7 @@ class TaskPartition(Controller):
             INITIAL_COST_MODES.index(p["initial_cost_mode"]),
             bool(p["ignore_objects_on_return"]),
             NEST_INDEX_MODES.index(p["nest_index"]),
+            NP_UPDATE_MODES.index(p["np_update"]),
         )
         _step(sense, self.memory, self.cost, self.updates, params, out)
         m = self.memory
@@ -590,8 +610,7 @@ def _gripped(r, cost, updates, odom, u, params):
     """A grip marks a new subtask: Eq. 3-4's update for the last one, then the choice of L."""
     a = params.algorithm
     if a == COST_BASED and r.has_subtask and r.sel >= 0:
-        length = r.d_hat if r.sel == 0 else params.delta * r.sel
-        c_bar = subtask_cost(r.d_hat, length, r.theta_n, r.theta_g, r.theta_rw)
+        c_bar = subtask_cost(r.d_hat, _subtask_length(r, params), r.theta_n, r.theta_g, r.theta_rw)
         if params.initial_cost_mode == KNOWN_MEAN and not updates.any():
             # the first measured cost: the entries that joined with their draw alone move to its scale
             for j in range(len(cost)):
@@ -614,6 +633,7 @@ def _gripped(r, cost, updates, odom, u, params):
     r.selected = r.sel
     r.target[0] = odom[0]
     r.target[1] = odom[1]
+    r.travelled = -1.0  # the nest not reached yet
     r.theta_n = 0.0
     r.theta_g = 0.0
     r.theta_rw = 0.0
@@ -638,8 +658,21 @@ def _at_nest(r, dist, u, params):
         if n_new > r.n_L:
             r.new_from = r.n_L
         r.n_L = n_new
-    if a == COST_BASED:
+    r.travelled = dist
+    if a == COST_BASED and (r.sel > 0 or params.np_update == RECOMPUTED):
         r.sel = min(travelled_index(dist, r.d_hat, params.delta, params.nest_index == SHORTER), r.n_L - 1)
+
+
+@numba.njit(cache=True, nogil=True)
+def _subtask_length(r, params):
+    """L_i of Eq. 4 for the subtask that ends at this grip (index r.sel): Δ i; for L_np the
+    distance travelled to the nest (np_update "own", at least Δ; D̂ when the nest was not
+    reached) or D̂ ("recomputed": the ratio is 1)."""
+    if r.sel > 0:
+        return params.delta * r.sel
+    if params.np_update == OWN and r.travelled >= 0.0:
+        return max(r.travelled, params.delta)
+    return r.d_hat
 
 
 @numba.njit(cache=True, nogil=True)

@@ -139,10 +139,11 @@ def test_the_nest_raises_d_hat_and_new_lengths_join_with_random_costs():
 
 
 def _first_measurement(c: TaskPartition) -> None:
-    """Robot 0 of ``c`` grips after an L_np trip with 8 lengths known and none measured yet:
-    C_bar = (30 + 10) + 50 = 90 s (Eq. 4, L_np)."""
+    """Robot 0 of ``c`` grips after an L_np trip of D^ = 4 m to the nest with 8 lengths known and
+    none measured yet: C_bar = (30 + 10) + 50 = 90 s (Eq. 4, L_np: the ratio D^ / 4 m is 1)."""
     m = c.memory
     m["state"][0], m["has_subtask"][0], m["d_hat"][0], m["n_L"][0], m["sel"][0] = GRIP_WAIT, True, 4.0, 8, 0
+    m["travelled"][0] = 4.0
     m["theta_n"][0], m["theta_g"][0], m["theta_rw"][0] = 30.0, 10.0, 50.0
     c.step(_observation(1, holding=True))
 
@@ -215,7 +216,7 @@ def test_selection_reports_say_whether_the_choice_explored():
     assert np.isnan(fixed.report()["selected_untried"]).all()  # only cost_based robots choose by cost
 
 
-def test_a_returning_robot_takes_objects_near_its_target_unless_told_to_ignore_them():
+def test_a_returning_robot_ignores_objects_until_its_search_unless_told_to_take_them_near_its_target():
     for ignore, expected in [(False, APPROACH), (True, RETURN)]:
         c = _controller(ignore_objects_on_return=ignore)
         m = c.memory
@@ -250,6 +251,46 @@ def test_the_index_recomputed_at_the_nest_is_the_nearest_or_the_next_shorter_len
         assert m["sel"][0] == expected, mode  # the cost the next grip updates
     with pytest.raises(ValueError, match="nest_index = 'floor': allowed nearest, shorter"):
         TaskPartition.check_params({"nest_index": "floor"}, 4)
+
+
+def test_a_trip_with_l_np_updates_l_np_with_the_distance_it_travelled():
+    """D^ = 4.3 m (table L_np, L_1 ... L_8 = 4.0 m), L_np selected, the nest reached after 3.9 m:
+    "own" keeps L_np (index 0) and Eq. 4 scales by D^ / 3.9; "recomputed" (the old reading) credits
+    the trip to L_8 = 4.0 m, the nearest L_i, so L_np is never updated by a full trip (the trap)."""
+    for mode, index, length in [("own", 0, 3.9), ("recomputed", 8, 4.0)]:
+        c = _controller(np_update=mode)
+        m = c.memory
+        m["state"][0], m["has_subtask"][0], m["d_hat"][0], m["n_L"][0], m["sel"][0] = TO_NEST, True, 4.3, 9, 0
+        m["target"][0] = [0.0, 3.9]
+        obs = _observation(1, holding=True)
+        obs.ground[:] = 0.0  # the black nest
+        c.step(obs)
+        assert m["sel"][0] == index, mode
+        assert m["travelled"][0] == pytest.approx(3.9)
+        # the next grip: Eq. 4 with the trip's length, then Eq. 3 on the entry the trip updates
+        m["state"][0], m["theta_n"][0], m["theta_g"][0], m["theta_rw"][0] = GRIP_WAIT, 100.0, 20.0, 0.0
+        before = c.cost[0, index]
+        c.step(_observation(1, holding=True))
+        c_bar = 4.3 / length * (100.0 + 20.0)
+        assert c.cost[0, index] == pytest.approx(0.75 * before + 0.25 * c_bar), mode
+    # L_np selected but the object lost on the way: Eq. 4 with D^ (the ratio 1)
+    c = _controller()
+    m = c.memory
+    m["state"][0], m["has_subtask"][0], m["d_hat"][0], m["n_L"][0], m["sel"][0] = GRIP_WAIT, True, 4.3, 9, 0
+    m["travelled"][0], m["theta_n"][0] = -1.0, 60.0
+    before = c.cost[0, 0]
+    c.step(_observation(1, holding=True))
+    assert c.cost[0, 0] == pytest.approx(0.75 * before + 0.25 * 60.0)
+    # a short L_np trip (0.2 m) counts at least Delta: the ratio D^ / 0.5
+    c = _controller()
+    m = c.memory
+    m["state"][0], m["has_subtask"][0], m["d_hat"][0], m["n_L"][0], m["sel"][0] = GRIP_WAIT, True, 4.0, 8, 0
+    m["travelled"][0], m["theta_n"][0] = 0.2, 30.0
+    before = c.cost[0, 0]
+    c.step(_observation(1, holding=True))
+    assert c.cost[0, 0] == pytest.approx(0.75 * before + 0.25 * 8.0 * 30.0)
+    with pytest.raises(ValueError, match="np_update = 'max': allowed own, recomputed"):
+        TaskPartition.check_params({"np_update": "max"}, 4)
 
 
 def _approach_and_wait(mode: str, approach_steps: int, **params) -> tuple[float, float]:
