@@ -79,11 +79,21 @@ READINGS = {
         "(the whole table after the first trip) are lifted by the first measured C_bar",
     ),
     "pini2013_reading_regrip": (
-        "objects ignored on the way back",
+        "objects taken again near the target",
         "reading_regrip.toml",
-        "ignore_objects_on_return = true",
-        "a returning robot ignores every object until its neighbourhood search at the target starts (within "
-        "0.1 m of it), instead of taking one again once within 0.5 m of the target",
+        "ignore_objects_on_return = false",
+        "a returning robot takes objects again once within 0.5 m (search_radius) of its target, so it can take "
+        "the object it has just dropped, instead of ignoring every object until its neighbourhood search at the "
+        "target starts (within 0.1 m of it; Fig. 4); it changes every robot, but only cost-based robots ran it",
+    ),
+    "pini2013_reading_np_update": (
+        "L_np trips recomputed",
+        "reading_np_update.toml",
+        'np_update = "recomputed"',
+        "a trip with L_np that reached the nest updates the index recomputed from the distance travelled, like "
+        "an L_i trip's, with D^ as L_np's length in Eq. 4 (the ratio 1), instead of L_np with the distance "
+        "travelled as its length: once D^ exceeds the trips' length by Delta / 2, full trips update the longest "
+        "L_i and L_np's cost is no longer updated (this project's reading until 2026-12-22)",
     ),
     "pini2013_reading_nest_index": (
         "the next shorter L_i at the nest",
@@ -566,7 +576,8 @@ def _section_distance(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict[s
                 close.append((n, cb, ri, cb <= 1.1 * ri))
     detail = "; ".join(f"N = {n}: cost-based {cb:.0f}, random_init {ri:.0f}" for n, cb, ri, _ in close)
     held = sum(c[3] for c in close)
-    status["fig12"] = _verdict(held, len(close), f"{held} of {len(close)} N within 10 % above or below ({detail})")
+    text = f"{held} of {len(close)} N at most 10 % above random_init (close to it or below) ({detail})"
+    status["fig12"] = _verdict(held, len(close), text)
     lines += ["Figure `pini2013_fig12.png`.", "", f"{PAPER['fig12']}: {status['fig12']}.", ""]
     return lines, status
 
@@ -664,7 +675,7 @@ def _section_exploration(t: pd.DataFrame, s: pd.DataFrame, figures: Path) -> tup
     return lines, status
 
 
-def _section_long(t: pd.DataFrame) -> tuple[list[str], dict[str, str]]:
+def _section_long(t: pd.DataFrame, s: pd.DataFrame) -> tuple[list[str], dict[str, str]]:
     """Fig. 7's cost-based finding at the paper's run length (and any longer or shorter runs of
     ``fig7_long.toml``): whole runs, halves, and the ratios to the best fixed L and random_init."""
     sub = t[t.sweep == "pini2013_long"]
@@ -701,6 +712,7 @@ def _section_long(t: pd.DataFrame) -> tuple[list[str], dict[str, str]]:
                 second=second["cost-based"] / second[best],
                 rand=whole.get("random init", float("nan")),
                 cb=whole["cost-based"],
+                best=best,
             )
         )
     longest = max((r["h"] for r in rows), default=None)
@@ -708,11 +720,16 @@ def _section_long(t: pd.DataFrame) -> tuple[list[str], dict[str, str]]:
     lines.append("")
     for r in rows:
         text = (
-            f"{r['h']:g} h, N = {r['n']}, {_sigma_label(r['sg'])}: {r['whole']:.2f} of the best fixed L over the "
-            f"whole run ({r['second']:.2f} in the second half)"
+            f"{r['h']:g} h, N = {r['n']}, {_sigma_label(r['sg'])}: {r['whole']:.2f} of the best fixed L run "
+            f"({r['best']}) over the whole run ({r['second']:.2f} in the second half)"
         )
         if np.isfinite(r["rand"]):
             text += f", cost-based {r['cb']:.0f} against random_init {r['rand']:.0f}"
+        if "sweep" in s:
+            q4 = s[(s.sweep == "pini2013_long") & (s.algorithm == "cost_based") & (s.quarter == 4)]
+            q4 = q4[(q4.duration_h == r["h"]) & (q4.N == r["n"]) & (q4.sigma == r["sg"])]
+            if not q4.empty:
+                text += f"; the cost-based robots' most selected L in the last quarter: {_mode(q4)} m"
         lines.append(f"- {text}.")
         if r["h"] == longest:
             checks += [r["whole"] >= 0.9] + ([r["cb"] > r["rand"]] if np.isfinite(r["rand"]) else [])
@@ -773,9 +790,14 @@ def _section_differences(t: pd.DataFrame, s: pd.DataFrame, tested: list[str], lo
     total = sel["count"].sum()
     beyond = sel[np.isfinite(sel.L_sel) & (sel.L_sel >= sel.D.fillna(4.0))]["count"].sum()
     share_np = sel[~np.isfinite(sel.L_sel)]["count"].sum() / total if total else float("nan")
+    cb_med = cost.groupby(keys).objects_delivered.median()
+    best_med = fixed.groupby(keys + ["case"]).objects_delivered.median().groupby(level=keys).max()
+    paired = cb_med.index.intersection(best_med.index)
+    share = (cb_med[paired] / best_med[paired]).to_numpy(float)
     lines += [
-        "The cost-based robots deliver less than the best fixed L in every condition we ran (the paper: near it in "
-        "most). What the tables say:",
+        f"The cost-based robots deliver less than the best fixed L in {int((share < 1).sum())} of the {len(share)} "
+        f"conditions with both (sweep, N, sigma, arena, hours), and at least 0.90 of it in {int((share >= 0.9).sum())} "
+        "(the paper: near it in most). What the tables say:",
         "",
         "- They get lost more: the median times lost of cost-based over the best fixed L's, per condition (case): "
         + (
@@ -784,18 +806,22 @@ def _section_differences(t: pd.DataFrame, s: pd.DataFrame, tested: list[str], lo
             else "none lost in these runs."
         ),
         f"- In the last quarter {share_np:.0%} of their choices are L_np and {beyond / total if total else 0:.1%} "
-        "are lengths at or beyond D (entries a trip can never update once D^ overestimates D: a trap of Eqs. "
-        "1-2 with the index recomputed at the nest; rare here).",
+        "are lengths at or beyond D (a trip with one always reaches the nest first and updates a shorter L_i, so "
+        "the entry keeps its random initial cost: a trap of Eqs. 1-2 with the index recomputed at the nest, open "
+        "once D^ overestimates D).",
         f"- Time to learn: our Fig. 7 runs last 2 h, the paper's 20 h; at its length (section 'Fig. 7 at the "
         f"paper's run length'): {long}.",
         *_learning_lines(every),
-        "- A review of the controller against Sect. 3-4 found no transition or equation that departs from the "
-        "paper; the mechanism it points to (read from the code and one 27-min probe run; the shares above measure "
-        "its first part): Eq. 3 from near-zero random costs leaves an entry a quarter of its cost after one "
-        "update, and a trip that reaches the nest updates the entry of the distance it travelled, so the entry of a "
-        "long L is updated only by trips that start at least L from the nest and can stay the cheapest, never "
-        "measured; robots whose first trip started at a dropped object keep a D^ far below D (5 of 20 under 2 m in the "
-        "probe). A robot with one fixed L keeps no table and is immune to all of it.",
+        "- Two departures from the paper found by a review (2026-12-22) are fixed in every run of these tables: a "
+        "trip with L_np updated the index recomputed from its distance, so once D^ (a running maximum of noisy "
+        "estimates) exceeded the trips' length by Delta / 2, full trips updated the longest L_i and L_np's cost froze "
+        '(reading `np_update = "recomputed"`); and returning robots took objects near the target, where Fig. 4 '
+        "has them ignore objects on the way (reading `ignore_objects_on_return = false`).",
+        "- What remains (read from the code and one 27-min probe run; the shares above measure its first part): "
+        "Eq. 3 from near-zero random costs leaves an entry a quarter of its cost after one update, so a greedy "
+        "robot tries every entry several times before its estimates hold; and a trip that reaches the nest updates "
+        "the entry of the distance it travelled, so the entry of a long L is updated only by trips that start at "
+        "least L from the nest. A robot with one fixed L keeps no table and is immune to all of it.",
         "",
         "Readings tested (section 'Readings tested'), each against today's in the conditions of Fig. 7's runs:",
         "",
@@ -849,7 +875,7 @@ def _section_readings(t: pd.DataFrame) -> tuple[list[str], list[str]]:
         ">= 0.90). A reading whose sweep runs fixed L robots too (it changes every robot: "
         + (", ".join(READINGS[k][0] for k in own_fixed) or "none in the tables")
         + ") is measured against the best of those ('best fixed, <reading>' rows), the others against today's "
-        "(their fixed L robots ran with today's readings; objects ignored on the way back might move them too). "
+        "(their fixed L robots ran with today's readings; objects taken again near the target would move them too). "
         "With 2 seeds a condition's difference smaller than its seeds' range is not a finding.",
         "",
         "| N | sigma | case | delivered | seeds' range | of best fixed | times lost | transfers per object | runs |",
@@ -974,7 +1000,7 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
     env, st_env = _section_environment(t, s, figures)
     dist, st_dist = _section_distance(t, figures)
     expl, st_expl = _section_exploration(t, s, figures)
-    long, st_long = _section_long(t)
+    long, st_long = _section_long(t, s)
     fid, st_fid = _section_fidelity(t)
     readings, tested = _section_readings(t)
     status = {**st_basic, **st_env, **st_dist, **st_expl, **st_long}
@@ -1025,10 +1051,18 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
         "- **Theta_n, Theta_g, Theta_rw** (Eq. 4): per subtask (grip to grip), Theta_rw is the time spent in "
         "random walk after getting lost, Theta_g the time from seeing an object to gripping it (approach and "
         "grip time), Theta_n the rest (carrying, dropping, returning, neighbourhood search).",
-        "- **L_np in Eq. 4**: its length is D^ (one subtask covers the task: the ratio is 1).",
-        "- **The index recomputed at the nest**: L_np when the distance travelled exceeds every L_i "
-        '(Delta (N - 1)), else the nearest L_i; the next shorter one (`nest_index = "shorter"`) is tested in '
-        "'Readings tested'.",
+        "- **L_np in Eq. 4**: its length is the distance travelled to the nest, at least Delta (D^ if the nest "
+        "was not reached), so D^ / L scales the trip's cost to the whole task as for an L_i; with D^ as its "
+        "length (the ratio 1: `np_update = \"recomputed\"`, tested in 'Readings tested') L_np looks cheaper by "
+        "D^'s overestimate.",
+        "- **The index recomputed at the nest** (a trip whose L_i exceeded the distance to the nest): L_np when "
+        "the distance travelled exceeds every L_i (Delta (N - 1)), else the nearest L_i; the next shorter one "
+        "(`nest_index = \"shorter\"`) is tested in 'Readings tested'. A trip with L_np updates L_np (Sect. 3.2.2 "
+        "recomputes the index because 'the value L_i selected ... exceeds the distance between the robot and the "
+        "nest', which L_np never does).",
+        "- **Objects on the way back**: a returning robot ignores every object until its neighbourhood search at "
+        "the target starts, within 0.1 m of it (Fig. 4; taking them again within 0.5 m, "
+        "`ignore_objects_on_return = false`, is tested in 'Readings tested').",
         "- **Random initial costs**: uniform in [0, 1) s, far below any measured cost, so that a robot tries "
         "every new length before it relies on its estimates (the paper does not give the range); costs on the "
         "measured scale (`initial_cost_mode = \"known_mean\"`) are tested in 'Readings tested'.",
