@@ -169,10 +169,16 @@ def travelled_index(distance: float, d_hat: float, delta: float, shorter: bool =
     return min(max(int(math.floor(distance / delta + offset)), 1), n - 1)
 
 
-def partition_length(index: int, d_hat: float, delta: float = 0.5) -> float:
-    """The length (m) of entry ``index`` of a cost table: L_i = Δ i (Pini 2013, Eq. 2), or D̂ for
-    L_np (index 0; our reading of Eq. 4 for L_np: one subtask covers the task, D̂ / L = 1)."""
-    return float(d_hat) if index == 0 else float(delta) * index
+@numba.njit(cache=True, nogil=True)
+def partition_length(index: int, d_hat: float, delta: float = 0.5, travelled: float = -1.0) -> float:
+    """The length (m) of entry ``index`` of a cost table, as Eq. 4's L_i: Δ i (Pini 2013, Eq. 2);
+    for L_np (index 0; our reading) the distance ``travelled`` to the nest, at least Δ, so that
+    D̂ / L scales the trip to the task as for an L_i, or D̂ (the ratio 1) when it is not known (< 0)."""
+    if index > 0:
+        return delta * index
+    if travelled >= 0.0:
+        return max(travelled, delta)
+    return d_hat
 
 
 # --- the controller -------------------------------------------------------------------------------
@@ -668,11 +674,7 @@ def _subtask_length(r, params):
     """L_i of Eq. 4 for the subtask that ends at this grip (index r.sel): Δ i; for L_np the
     distance travelled to the nest (np_update "own", at least Δ; D̂ when the nest was not
     reached) or D̂ ("recomputed": the ratio is 1)."""
-    if r.sel > 0:
-        return params.delta * r.sel
-    if params.np_update == OWN and r.travelled >= 0.0:
-        return max(r.travelled, params.delta)
-    return r.d_hat
+    return partition_length(r.sel, r.d_hat, params.delta, r.travelled if params.np_update == OWN else -1.0)
 
 
 @numba.njit(cache=True, nogil=True)

@@ -48,8 +48,10 @@ def test_partition_set_eqs_1_2():
 def test_cost_eqs_3_4():
     # C_bar = D^ / L_i (Theta_n + Theta_g) + Theta_rw = 4 / 2 (30 + 10) + 50 = 130 s
     assert subtask_cost(4.0, 2.0, 30.0, 10.0, 50.0) == pytest.approx(130.0)
-    # L_np covers the task in one subtask: its length is D^, the ratio 1
+    # L_np: its length is the distance travelled to the nest (at least Delta), D^ when not known
     assert subtask_cost(4.0, partition_length(0, 4.0), 30.0, 10.0, 0.0) == pytest.approx(40.0)
+    assert subtask_cost(4.0, partition_length(0, 4.0, 0.5, 2.0), 30.0, 10.0, 0.0) == pytest.approx(80.0)
+    assert partition_length(0, 4.0, 0.5, 0.2) == 0.5 and partition_length(3, 4.0) == 1.5
     # C^_i = (1 - alpha) C^'_i + alpha C_bar = 0.75 * 100 + 0.25 * 130
     assert update_cost(100.0, 130.0, 0.25) == pytest.approx(107.5)
     assert update_cost(100.0, 130.0, 1.0) == pytest.approx(130.0)
