@@ -238,17 +238,24 @@ def test_a_returning_robot_ignores_objects_until_its_search_unless_told_to_take_
         TaskPartition.check_params({"ignore_objects_on_return": 1}, 4)
 
 
+def _reach_nest(c: TaskPartition, d_hat: float, n_L: int, sel: int, distance: float) -> None:
+    """Robot 0 of ``c``, carrying with index ``sel`` selected (D^ = ``d_hat``, ``n_L`` entries),
+    reaches the nest ``distance`` m from its pick-up point."""
+    m = c.memory
+    m["state"][0], m["has_subtask"][0], m["d_hat"][0], m["n_L"][0], m["sel"][0] = TO_NEST, True, d_hat, n_L, sel
+    m["target"][0] = [0.0, distance]
+    obs = _observation(1, holding=True)
+    obs.ground[:] = 0.0  # the black nest
+    c.step(obs)
+
+
 def test_the_index_recomputed_at_the_nest_is_the_nearest_or_the_next_shorter_length():
     # L_3 = 1.5 m selected, the nest reached after 1.4 m (D^ = 4 m): the nearest L_i is L_3 itself,
     # the next shorter one L_2 = 1.0 m (reading B)
     for mode, expected in [("nearest", 3), ("shorter", 2)]:
         c = _controller(nest_index=mode)
         m = c.memory
-        m["state"][0], m["has_subtask"][0], m["d_hat"][0], m["n_L"][0], m["sel"][0] = TO_NEST, True, 4.0, 8, 3
-        m["target"][0] = [0.0, 1.4]
-        obs = _observation(1, holding=True)
-        obs.ground[:] = 0.0  # the black nest
-        c.step(obs)
+        _reach_nest(c, 4.0, 8, 3, 1.4)
         assert m["state"][0] == RETURN and m["d_hat"][0] == 4.0
         assert m["sel"][0] == expected, mode  # the cost the next grip updates
     with pytest.raises(ValueError, match="nest_index = 'floor': allowed nearest, shorter"):
@@ -262,11 +269,7 @@ def test_a_trip_with_l_np_updates_l_np_with_the_distance_it_travelled():
     for mode, index, length in [("own", 0, 3.9), ("recomputed", 8, 4.0)]:
         c = _controller(np_update=mode)
         m = c.memory
-        m["state"][0], m["has_subtask"][0], m["d_hat"][0], m["n_L"][0], m["sel"][0] = TO_NEST, True, 4.3, 9, 0
-        m["target"][0] = [0.0, 3.9]
-        obs = _observation(1, holding=True)
-        obs.ground[:] = 0.0  # the black nest
-        c.step(obs)
+        _reach_nest(c, 4.3, 9, 0, 3.9)
         assert m["sel"][0] == index, mode
         assert m["travelled"][0] == pytest.approx(3.9)
         # the next grip: Eq. 4 with the trip's length, then Eq. 3 on the entry the trip updates
