@@ -405,21 +405,29 @@ class TaskPartition(Controller):
         return self.memory["d_hat"]
 
     def report(self) -> dict[str, np.ndarray]:
+        return {name: self.reported(name) for name in self.REPORTS}
+
+    def reported(self, name: str) -> np.ndarray:
         m = self.memory
-        sel = m["selected"]
-        length = np.where(sel == 0, np.inf, sel * self.params["delta"]).astype(float)
-        if self.params["algorithm"] == "fixed" and self.params["L"] > 0:
-            length = np.where(sel > 0, float(self.params["L"]), length)
-        counted = (sel != NO_SELECTION) & (self.params["algorithm"] == "cost_based")
-        return {
-            "selected_L": np.where(sel == NO_SELECTION, np.nan, length),
-            "table_size": m["n_L"].astype(float),
-            "lost": m["lost"].astype(float),
-            "random_walk_time": m["rw_time"].copy(),
-            "carrying": m["state"] == TO_NEST,
-            "selected_untried": np.where(counted, m["sel_updates"] == 0, np.nan),
-            "selected_fewest": np.where(counted, m["sel_fewest"], np.nan),
-        }
+        if name in ("selected_L", "selected_untried", "selected_fewest"):
+            sel = m["selected"]
+            if name == "selected_L":
+                length = np.where(sel == 0, np.inf, sel * self.params["delta"]).astype(float)
+                if self.params["algorithm"] == "fixed" and self.params["L"] > 0:
+                    length = np.where(sel > 0, float(self.params["L"]), length)
+                return np.where(sel == NO_SELECTION, np.nan, length)
+            counted = (sel != NO_SELECTION) & (self.params["algorithm"] == "cost_based")
+            flag = m["sel_updates"] == 0 if name == "selected_untried" else m["sel_fewest"]
+            return np.where(counted, flag, np.nan)
+        if name == "table_size":
+            return m["n_L"].astype(float)
+        if name == "lost":
+            return m["lost"].astype(float)
+        if name == "random_walk_time":
+            return m["rw_time"].copy()
+        if name == "carrying":
+            return m["state"] == TO_NEST
+        raise KeyError(name)
 
     def step(self, obs: Observation) -> Command:
         p, n, rt = self.params, self.n, self.robot

@@ -8,17 +8,12 @@ one tick's ``Command`` except gripping, which the scenario decides (``Scenario.g
 from __future__ import annotations
 
 import mujoco
+import numba
 import numpy as np
 
 from swarm_mj import odometry
 from swarm_mj.control import GRIP_NONE, Command, RobotType
 from swarm_mj.fidelity import Drive
-
-
-def clip_speeds(speed: np.ndarray, max_speed: float) -> np.ndarray:
-    """Track speeds clipped to [-max_speed, max_speed], m/s."""
-    return np.minimum(np.maximum(speed, -max_speed), max_speed)
-
 
 #: The readings of Algorithm 1's line 5 (``SwarmConfig.drift_model``): as printed (a left speed
 #: < 0 is changed) or a left speed > 0 (the drift per metre of straight motion doubles).
@@ -40,12 +35,33 @@ def apply_drift(
         mu: (n,) mu_noise of each robot.
         model: one of ``DRIFT_MODELS``.
     """
-    right = np.where(right > 0, right * (1 + mu), right)
-    if model == "left_forward":
-        left = np.where(left > 0, left * (1 - mu), left)
-    else:
-        left = np.where(left < 0, left * (1 - mu), left)
-    return left, right
+    return _drift(
+        np.ascontiguousarray(left, float),
+        np.ascontiguousarray(right, float),
+        np.ascontiguousarray(mu, float),
+        model == "left_forward",
+    )
+
+
+@numba.njit(cache=True, nogil=True)
+def _drift(left, right, mu, left_forward):
+    """``apply_drift``'s speeds, robot by robot."""
+    out_l, out_r = left.copy(), right.copy()
+    for i in range(len(left)):
+        if right[i] > 0:
+            out_r[i] = right[i] * (1 + mu[i])
+        if (left[i] > 0) if left_forward else (left[i] < 0):
+            out_l[i] = left[i] * (1 - mu[i])
+    return out_l, out_r
+
+
+@numba.njit(cache=True, nogil=True)
+def clip_speeds(speed: np.ndarray, max_speed: float) -> np.ndarray:
+    """Track speeds (n,) float clipped to [-max_speed, max_speed], m/s (a copy)."""
+    out = np.empty(len(speed))
+    for i in range(len(speed)):
+        out[i] = min(max(speed[i], -max_speed), max_speed)
+    return out
 
 
 def sample_mu(rng: np.random.Generator, sigma: float, n: int) -> np.ndarray:
@@ -113,7 +129,7 @@ class Actuators:
 
     def set_leds(self, leds: np.ndarray) -> None:
         """Colour every robot's ring (leds (n, 3) or (3,) RGB)."""
-        self.led_rgb[:] = np.broadcast_to(leds, self.led_rgb.shape)
+        self.led_rgb[:] = leds
 
     def apply(self, model: mujoco.MjModel, data: mujoco.MjData, cmd: Command) -> None:
         """LEDs, odometry reset, then the track speeds: clipped, integrated by odometry as
@@ -122,12 +138,12 @@ class Actuators:
             self.set_leds(cmd.leds)
         if cmd.odometry_reset is not None and np.any(cmd.odometry_reset):
             self.odometry[np.asarray(cmd.odometry_reset, bool)] = 0.0
-        vmax = self.rtype.max_speed
-        self.left = clip_speeds(np.asarray(cmd.left, float), vmax)
-        self.right = clip_speeds(np.asarray(cmd.right, float), vmax)
+        vmax = float(self.rtype.max_speed)
+        self.left = clip_speeds(np.ascontiguousarray(cmd.left, float), vmax)
+        self.right = clip_speeds(np.ascontiguousarray(cmd.right, float), vmax)
         b = self.rtype.wheel_separation
         self.odometry = odometry.integrate(self.odometry, self.left, self.right, b, self.period)
-        applied_l, applied_r = apply_drift(self.left, self.right, self.mu, self.drift_model)
+        applied_l, applied_r = _drift(self.left, self.right, self.mu, self.drift_model == "left_forward")
         self.drive.apply(model, data, applied_l, applied_r)
 
     @property

@@ -219,3 +219,9 @@ class Controller:
     def report(self) -> dict[str, np.ndarray]:
         """The values declared in ``REPORTS`` now, each (n,): what scenarios may read."""
         return {}
+
+    def reported(self, name: str) -> np.ndarray:
+        """One value of ``REPORTS`` now, (n,) (what ``World.reported`` reads, every tick for some
+        scenarios): by default picked from ``report``; a controller whose reports cost time
+        computes just the one asked for."""
+        return self.report()[name]

@@ -148,6 +148,18 @@ def _servo_targets(ctrl, actuators, left, right, yaw, b, period):
         ctrl[actuators[i, 2]] = w
 
 
+@numba.njit(cache=True, nogil=True)
+def _planar_poses(qpos, adr):
+    """(n, 3) x, y and yaw wrapped to [-pi, pi] of the planar joints (x, y, yaw) at ``adr``."""
+    out = np.empty((len(adr), 3))
+    for i in range(len(adr)):
+        out[i, 0] = qpos[adr[i]]
+        out[i, 1] = qpos[adr[i] + 1]
+        yaw = qpos[adr[i] + 2]
+        out[i, 2] = math.atan2(math.sin(yaw), math.cos(yaw))
+    return out
+
+
 class Fast(Level):
     name = "fast"
     #: planar bodies touch only each other and the walls; at 20 ms (the contact time constant one
@@ -186,9 +198,7 @@ class Fast(Level):
         return ServoDrive(acts, yaw_adr, rtype.wheel_separation, period)
 
     def read_poses(self, qpos, adr) -> np.ndarray:
-        out = qpos[adr[:, None] + np.arange(3)]  # fancy indexing: a copy
-        out[:, 2] = np.angle(np.exp(1j * out[:, 2]))
-        return out
+        return _planar_poses(qpos, adr)
 
     def write_poses(self, data, adr, dof, poses) -> None:
         data.qpos[adr[:, None] + np.arange(3)] = poses

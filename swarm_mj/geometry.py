@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numba
 import numpy as np
@@ -39,6 +39,13 @@ class ShapeGrid:
     ny: int
     start: np.ndarray  # (nx * ny + 1,)
     items: np.ndarray  # (K,) circle indices, cell by cell
+
+
+@lru_cache(maxsize=64)
+def _one_cell(k: int) -> ShapeGrid:
+    """The grid of ``k`` circles not binned: one unbounded cell holding them all (the same for
+    every tick; kernels only read it)."""
+    return ShapeGrid(np.zeros(2), np.inf, 1, 1, np.array([0, k]), np.arange(k))
 
 
 @dataclass
@@ -80,7 +87,7 @@ class Shapes:
         ``GRID_FROM`` circles, one unbounded cell (every query tests every circle once)."""
         c = np.ascontiguousarray(self.centres, float).reshape(-1, 2)
         if len(c) < GRID_FROM:
-            return ShapeGrid(np.zeros(2), np.inf, 1, 1, np.array([0, len(c)]), np.arange(len(c)))
+            return _one_cell(len(c))
         cell = max(MIN_CELL, 2.0 * float(self.radii.max()))
         lo = c.min(axis=0) - 1e-6
         span = c.max(axis=0) - lo

@@ -13,6 +13,7 @@ real gripper's mechanics would; controllers only learn the outcome through their
 from __future__ import annotations
 
 import mujoco
+import numba
 import numpy as np
 
 from swarm_mj.control import GRIP_NOTHING_IN_REACH, GRIP_OK
@@ -21,6 +22,16 @@ from swarm_mj.control import GRIP_NOTHING_IN_REACH, GRIP_OK
 HOLD_LIFT = 0.01
 #: Gap between the jaws' front and a held object, m.
 HOLD_GAP = 0.002
+
+
+@numba.njit(cache=True, nogil=True)
+def _holder(held, m):
+    """(m,) the robot holding each object (-1: none) from each robot's held object (-1: none)."""
+    out = np.full(m, -1, np.int64)
+    for r in range(len(held)):
+        if held[r] >= 0:
+            out[held[r]] = r
+    return out
 
 
 def _quat_conj(q: np.ndarray) -> np.ndarray:
@@ -67,10 +78,7 @@ class Grippers:
     @property
     def holder(self) -> np.ndarray:
         """(M,) robot index holding each object, -1 where none does."""
-        out = np.full(len(self.object_bodies), -1)
-        rows = np.flatnonzero(self.held >= 0)
-        out[self.held[rows]] = rows
-        return out
+        return _holder(self.held, len(self.object_bodies))
 
     def in_reach(self, robots: np.ndarray) -> np.ndarray:
         """Nearest object in reach in front of each of ``robots`` (object index, -1: none)."""

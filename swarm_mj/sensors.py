@@ -51,17 +51,72 @@ def _sensor_points(poses, local):
 
 
 @_jit
-def _noisy(values, draws, lo, hi, nothing, nothing_value):
-    """In place: values * (1 + draws) (draws None: no noise) clipped to [lo, hi]; entries equal
-    to ``nothing`` (a sensor that sees nothing; nan: none) read ``nothing_value`` exactly."""
+def _noisy(values, u, level, lo, hi, nothing, nothing_value):
+    """In place: values * (1 + U(-level, level)) clipped to [lo, hi], the draws made from ``u``
+    (uniform [0, 1) doubles, as ``Generator.uniform`` makes them: -level + 2 level u; None: no
+    noise); entries equal to ``nothing`` (a sensor that sees nothing; nan: none) read
+    ``nothing_value`` exactly."""
     flat = values.reshape(-1)
+    low, span = -level, level - -level
     for i in range(len(flat)):
         if flat[i] == nothing:
             flat[i] = nothing_value
             continue
-        v = flat[i] if draws is None else flat[i] * (1.0 + draws.reshape(-1)[i])
+        v = flat[i] if u is None else flat[i] * (1.0 + (low + span * u.reshape(-1)[i]))
         flat[i] = min(max(v, lo), hi)
     return values
+
+
+@_jit
+def _blob_noise(dist, idx, z, sd, u, level):
+    """In place, row by row over the blobs seen (idx >= 0), nearest first: a distance gets
+    N(0, sd) added from ``z`` (standard normal draws, as ``Generator.normal`` makes them: 0 + sd z;
+    None: none), then times (1 + U(-level, level)) from ``u`` (as ``_noisy``; None: none),
+    clipped at 0."""
+    q = 0
+    low, span = -level, level - -level
+    for i in range(dist.shape[0]):
+        for j in range(dist.shape[1]):
+            if idx[i, j] < 0:
+                continue
+            d = dist[i, j]
+            if z is not None:
+                d = d + (0.0 + sd * z[q])
+            if u is not None:
+                d = d * (1.0 + (low + span * u[q]))
+            dist[i, j] = max(d, 0.0)
+            q += 1
+
+
+@_jit
+def _blob_colour(idx, target_colour):
+    """(n, k, 3) colours of the blobs seen (idx >= 0), zeros elsewhere."""
+    n, k = idx.shape
+    out = np.zeros((n, k, 3))
+    for i in range(n):
+        for j in range(k):
+            if idx[i, j] >= 0:
+                out[i, j] = target_colour[idx[i, j]]
+    return out
+
+
+@_jit
+def _circles(poses, objects, robot_height, object_height, holder):
+    """``SensorLayer.shapes``' circles: robots (in order), then objects: centres (K, 2), tops (K,)
+    and owners (K,: a robot its own index, an object its holder)."""
+    n, m = len(poses), len(objects)
+    centres = np.empty((n + m, 2))
+    heights = np.empty(n + m)
+    owner = np.empty(n + m, np.int64)
+    for i in range(n):
+        centres[i, 0], centres[i, 1] = poses[i, 0], poses[i, 1]
+        heights[i] = robot_height[i]
+        owner[i] = i
+    for j in range(m):
+        centres[n + j, 0], centres[n + j, 1] = objects[j, 0], objects[j, 1]
+        heights[n + j] = objects[j, 2] + object_height[j]
+        owner[n + j] = holder[j]
+    return centres, heights, owner
 
 
 @_jit
@@ -130,9 +185,9 @@ class GroupSenses:
         self._ir_height = float(rtype.ir_pos[:, 2].mean())
 
     def _draws(self, sense: str, shape) -> np.ndarray | None:
-        """U(-a, a) draws of relative noise level a for one sense (None without noise)."""
-        level = self.noise[sense]
-        return self.rng.uniform(-level, level, size=shape) if level > 0 else None
+        """The uniform [0, 1) doubles of one sense's relative noise (``_noisy`` makes U(-a, a) of
+        them, as ``Generator.uniform`` would); None without noise."""
+        return self.rng.random(shape) if self.noise[sense] > 0 else None
 
     def _unread(self, sense: str, shape: tuple[int, int]) -> np.ndarray:
         """A sense the controller does not read: nan, and its noise stream moved on as its draws
@@ -153,7 +208,8 @@ class GroupSenses:
         dist = cast_rings(
             poses, self.robots, self._ir_xy, self._ir_dir, rt.proximity_range, shapes.circle_args(), shapes.wall_args()
         )
-        return _noisy(dist, self._draws("proximity", dist.shape), 0.0, rt.proximity_range, np.inf, rt.proximity_range)
+        u = self._draws("proximity", dist.shape)
+        return _noisy(dist, u, self.noise["proximity"], 0.0, rt.proximity_range, np.inf, rt.proximity_range)
 
     def light(self, poses: np.ndarray, shapes: Shapes, lights: np.ndarray, intensity: np.ndarray) -> np.ndarray:
         rt = self.rtype
@@ -171,14 +227,14 @@ class GroupSenses:
             shapes.circle_args(),
             shapes.wall_args(),
         )
-        return _noisy(out, self._draws("light", out.shape), 0.0, 1.0, np.nan, np.nan)
+        return _noisy(out, self._draws("light", out.shape), self.noise["light"], 0.0, 1.0, np.nan, np.nan)
 
     def ground(self, poses: np.ndarray, layout) -> np.ndarray:
         rt = self.rtype
         if "ground" not in self.reads:
             return self._unread("ground", (len(poses), rt.n_ground))
         grey = layout.grey_at(_sensor_points(poses, rt.ground_pos)).reshape(len(poses), rt.n_ground)
-        return _noisy(grey, self._draws("ground", grey.shape), 0.0, 1.0, np.nan, np.nan)
+        return _noisy(grey, self._draws("ground", grey.shape), self.noise["ground"], 0.0, 1.0, np.nan, np.nan)
 
     def camera(
         self,
@@ -199,13 +255,13 @@ class GroupSenses:
             poses, rt.camera_height, self.robots, float(self.camera_range), k, targets, target_owner, shapes.wall_args()
         )
         valid = idx >= 0
-        d = dist[valid]  # row by row, nearest first: the order noise is drawn in
-        if self.noise["camera_distance_sd"] > 0:
-            d = d + self.rng.normal(0.0, self.noise["camera_distance_sd"], size=d.shape)
-        dist[valid] = _noisy(d, self._draws("camera_distance", d.shape), 0.0, np.inf, np.nan, np.nan)
+        seen = int(np.count_nonzero(valid))  # the draws, in the order made: row by row, nearest first
+        sd = self.noise["camera_distance_sd"]
+        z = self.rng.standard_normal(seen) if sd > 0 else None
+        _blob_noise(dist, idx, z, sd, self._draws("camera_distance", seen), self.noise["camera_distance"])
         if not read:  # cast only for its noise draws, whose number is the blobs seen
             return _no_blobs(n, k)
-        colour = np.where(valid[..., None], target_colour[idx], 0.0)
+        colour = _blob_colour(idx, np.ascontiguousarray(target_colour, float))
         return Blobs(dist, bearing, colour, valid)
 
 
@@ -237,17 +293,17 @@ class SensorLayer:
         self.light_intensity = np.array([lt.intensity for lt in layout.lights], float)
         self.robot_radius, self.robot_height, self.led_height = robot_radius, robot_height, led_height
         self.object_radius, self.object_height, self.object_colour = object_radius, object_height, object_colour
-        self._radii = np.concatenate([robot_radius, object_radius])  # robots', then objects' circles
-        self._robots = np.arange(len(robot_radius))
+        self._radii = np.concatenate([robot_radius, object_radius]).astype(float)  # robots', then objects'
 
     def shapes(self, poses: np.ndarray, objects: np.ndarray, holder: np.ndarray) -> Shapes:
         """What senses are cast against: robots at ``poses`` (N, 3), objects at (M, 3) (an object
         in a gripper belongs to its ``holder``, whose own senses skip it), and the walls."""
+        centres, heights, owner = _circles(poses, objects, self.robot_height, self.object_height, holder)
         return Shapes(
-            centres=np.vstack([poses[:, :2], objects[:, :2]]),
+            centres=centres,
             radii=self._radii,
-            heights=np.concatenate([self.robot_height, objects[:, 2] + self.object_height]),
-            owner=np.concatenate([self._robots, holder]),
+            heights=heights,
+            owner=owner,
             seg_a=self.walls[0],
             seg_b=self.walls[1],
             seg_height=self.walls[2],

@@ -183,7 +183,7 @@ class World:
         controller does not report it."""
         return np.concatenate(
             [
-                np.asarray(g.controller.report()[name]) if name in g.controller.REPORTS else np.full(g.n, fill)
+                np.asarray(g.controller.reported(name)) if name in g.controller.REPORTS else np.full(g.n, fill)
                 for g in self.groups
             ]
         )
