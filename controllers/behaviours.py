@@ -1,4 +1,4 @@
-"""Shared behaviours: light direction, obstacle avoidance, steering, random walk. They read only
+"""Shared behaviours: light direction, obstacle avoidance, steering. They read only
 an observation and the robot's own constants.
 
 Each behaviour is a compiled per-robot function (numba; ``*_one``) that compiled controllers
@@ -15,6 +15,11 @@ import numpy as np
 from swarm_mj.control import Observation, RobotType
 
 _jit = numba.njit(cache=True, nogil=True)
+
+#: Weight of the obstacles' repulsion against the unit goal vector (``goal_with_avoidance``).
+AVOIDANCE_WEIGHT = 2.0
+#: Steering turns on the spot beyond this bearing, rad (``steer``).
+TURN_IN_PLACE = float(np.radians(60))
 
 
 @_jit
@@ -135,7 +140,7 @@ def _goal_with_avoidance(goal_bearing, proximity, sensor_dir, proximity_range, w
 
 
 def goal_with_avoidance(
-    goal_bearing: np.ndarray, obs: Observation, robot: RobotType, weight: float = 2.0
+    goal_bearing: np.ndarray, obs: Observation, robot: RobotType, weight: float = AVOIDANCE_WEIGHT
 ) -> np.ndarray:
     """Bearings (n,) that head for the goal bearings, around the obstacles the proximity ring sees."""
     goal = np.ascontiguousarray(np.broadcast_to(np.asarray(goal_bearing, float), (len(obs.proximity),)))
@@ -164,15 +169,9 @@ def _steer(bearing, speed, turn_in_place):
 
 
 def steer(
-    bearing: np.ndarray, speed: float | np.ndarray, turn_in_place: float = np.radians(60)
+    bearing: np.ndarray, speed: float | np.ndarray, turn_in_place: float = TURN_IN_PLACE
 ) -> tuple[np.ndarray, np.ndarray]:
     """Track speeds (left, right), (n,) each, for bearings (n,); see ``steer_one``."""
     bearing = np.ascontiguousarray(bearing, float)
     speed = np.ascontiguousarray(np.broadcast_to(np.asarray(speed, float), bearing.shape))
     return _steer(bearing, speed, float(turn_in_place))
-
-
-def random_walk_turns(rng: np.random.Generator, heading: np.ndarray, probability: float, max_turn: float) -> np.ndarray:
-    """New headings: with ``probability`` per robot and tick, turn by U(-max_turn, max_turn)."""
-    turn = rng.random(len(heading)) < probability
-    return np.where(turn, wrap(heading + rng.uniform(-max_turn, max_turn, len(heading))), heading)

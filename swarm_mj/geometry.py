@@ -173,10 +173,12 @@ def _in_walls(x, y, width, height, boxes):
 
 
 @_jit
-def _ray_walls(ox, oy, ux, uy, seg_a, seg_b):
-    """Distance along the ray (o, u) to the nearest wall segment, inf where none."""
+def _ray_walls(ox, oy, ux, uy, seg_a, seg_b, which, count):
+    """Distance along the ray (o, u) to the nearest of the wall segments ``which[:count]``, inf
+    where none."""
     best = np.inf
-    for s in range(len(seg_a)):
+    for q in range(count):
+        s = which[q]
         ex, ey = seg_b[s, 0] - seg_a[s, 0], seg_b[s, 1] - seg_a[s, 1]
         ax, ay = seg_a[s, 0] - ox, seg_a[s, 1] - oy
         denom = ux * ey - uy * ex
@@ -187,6 +189,15 @@ def _ray_walls(ox, oy, ux, uy, seg_a, seg_b):
         if t >= 0.0 and 0.0 <= v <= 1.0 and t < best:
             best = t
     return best
+
+
+@_jit
+def _segment_distance(x, y, ax, ay, bx, by):
+    """Distance from the point (x, y) to the segment a-b."""
+    ex, ey = bx - ax, by - ay
+    length2 = ex * ex + ey * ey
+    f = 0.0 if length2 <= 0.0 else min(max(((x - ax) * ex + (y - ay) * ey) / length2, 0.0), 1.0)
+    return math.hypot(x - (ax + f * ex), y - (ay + f * ey))
 
 
 @_jit
@@ -236,9 +247,18 @@ def cast_rings(poses, ring_owner, sensor_pos, sensor_dir, max_range, circles, wa
     for j in range(k):
         ring = max(ring, math.hypot(sensor_pos[j, 0], sensor_pos[j, 1]))
     reach = max_range + ring + rmax
+    # a wall farther than this from a robot's centre is beyond every ray's range (each reading
+    # is inf past max_range), so its rays skip it: the same readings, bit for bit
+    wall_reach = max_range + ring + 1e-6
     near = np.empty(len(radii), np.int64)  # the circles within reach of the current robot
+    near_walls = np.empty(len(seg_a), np.int64)  # the segments within wall_reach of it
     for i in range(n):
         x, y, c, s = poses[i, 0], poses[i, 1], math.cos(poses[i, 2]), math.sin(poses[i, 2])
+        n_walls = 0
+        for w in range(len(seg_a)):
+            if _segment_distance(x, y, seg_a[w, 0], seg_a[w, 1], seg_b[w, 0], seg_b[w, 1]) <= wall_reach:
+                near_walls[n_walls] = w
+                n_walls += 1
         ix0, ix1 = _cells(x - reach, x + reach, lo[0], cell, nx)
         iy0, iy1 = _cells(y - reach, y + reach, lo[1], cell, ny)
         count = 0
@@ -259,7 +279,7 @@ def cast_rings(poses, ring_owner, sensor_pos, sensor_dir, max_range, circles, wa
             if _in_walls(ox, oy, width, height, boxes):
                 out[i, j] = 0.0
                 continue
-            best = _ray_walls(ox, oy, ux, uy, seg_a, seg_b)
+            best = _ray_walls(ox, oy, ux, uy, seg_a, seg_b, near_walls, n_walls)
             for q in range(count):
                 m = near[q]
                 t = _ray_circle(ox, oy, ux, uy, centres[m, 0], centres[m, 1], radii[m])
@@ -414,11 +434,14 @@ def nearest_targets(poses, eye_height, owner, max_range, k, targets, target_owne
             while slot > 0 and dist[i, slot - 1] > d:
                 dist[i, slot] = dist[i, slot - 1]
                 idx[i, slot] = idx[i, slot - 1]
-                bearing[i, slot] = bearing[i, slot - 1]
                 slot -= 1
             dist[i, slot] = d
             idx[i, slot] = t
-            b = math.atan2(dy, dx) - poses[i, 2]
+        for slot in range(k):  # the bearings of the blobs kept
+            t = idx[i, slot]
+            if t < 0:
+                break
+            b = math.atan2(targets[t, 1] - eye[1], targets[t, 0] - eye[0]) - poses[i, 2]
             bearing[i, slot] = math.atan2(math.sin(b), math.cos(b))
     return idx, dist, bearing
 

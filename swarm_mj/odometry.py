@@ -43,3 +43,17 @@ def _integrate(pose, left, right, b, dt):
             out[i, 1] += -v / w * (math.cos(yaw + dyaw) - math.cos(yaw))
         out[i, 2] = math.atan2(math.sin(yaw + dyaw), math.cos(yaw + dyaw))
     return out
+
+
+@numba.njit(cache=True, nogil=True)
+def in_world(origin: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    """(n, 3) odometry poses (x, y, yaw) of frames that started at world poses ``origin`` (n, 3),
+    composed into the world frame (yaw wrapped to [-pi, pi])."""
+    out = np.empty_like(pose)
+    for i in range(len(pose)):
+        c, s = math.cos(origin[i, 2]), math.sin(origin[i, 2])
+        out[i, 0] = origin[i, 0] + c * pose[i, 0] - s * pose[i, 1]
+        out[i, 1] = origin[i, 1] + s * pose[i, 0] + c * pose[i, 1]
+        yaw = origin[i, 2] + pose[i, 2]
+        out[i, 2] = math.atan2(math.sin(yaw), math.cos(yaw))
+    return out

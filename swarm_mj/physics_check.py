@@ -16,6 +16,7 @@ import math
 from typing import TYPE_CHECKING
 
 import mujoco
+import numba
 import numpy as np
 
 if TYPE_CHECKING:
@@ -38,8 +39,35 @@ def check_step(world: World, t_start: float) -> None:
     control period that started at ``t_start`` (s; MuJoCo's reset may have changed the clock)."""
     d = world.data
     counts = d.warning.number
-    if counts.any() or not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
+    if counts.any() or not _finite(d.qpos, d.qvel):
         raise PhysicsError(_describe_step(world, counts, t_start))
+
+
+@numba.njit(cache=True, nogil=True)
+def _finite(qpos, qvel):
+    """Whether every entry of both arrays is finite."""
+    for a in (qpos, qvel):
+        for v in a:
+            if not math.isfinite(v):
+                return False
+    return True
+
+
+@numba.njit(cache=True, nogil=True)
+def _any_out_of_place(xpos, xmat, bodies, n_robots, width, height):
+    """Whether ``check_bodies`` has something to report: of ``bodies`` (robots' root bodies first,
+    ``n_robots`` of them, then objects'), a robot outside the walls or tipped over, or any below
+    the floor (``check_bodies`` then says which)."""
+    tip = math.cos(math.radians(TIP_LIMIT_DEG))
+    for q in range(len(bodies)):
+        b = bodies[q]
+        if xpos[b, 2] < -BELOW_FLOOR:
+            return True
+        if q < n_robots:
+            x, y = xpos[b, 0], xpos[b, 1]
+            if x < -OUTSIDE or x > width + OUTSIDE or y < -OUTSIDE or y > height + OUTSIDE or xmat[b, 8] < tip:
+                return True
+    return False
 
 
 def _describe_step(world: World, counts: np.ndarray, t_start: float) -> str:
@@ -79,6 +107,8 @@ def check_bodies(world: World) -> None:
     has fallen below the floor."""
     d = world.data
     w, h = world.layout.size
+    if not _any_out_of_place(d.xpos, d.xmat, world.root_bodies, world.n_robots, float(w), float(h)):
+        return
     problems = []
     for g in world.groups:
         pos = d.xpos[g.body_ids]

@@ -17,6 +17,7 @@ from collections.abc import Callable, Mapping
 import mujoco
 import numpy as np
 
+from swarm_mj import odometry
 from swarm_mj.arena import ArenaLayout, show_light, show_zones
 from swarm_mj.bodies import Group
 from swarm_mj.builder import build
@@ -125,14 +126,7 @@ class World:
     def odometry_estimates(self) -> np.ndarray:
         """(N, 3) where each robot's odometry puts it in the world: its odometry pose composed
         with the world pose its odometry frame started from (for recordings and analysis)."""
-        out = []
-        for g in self.groups:
-            o, e = g.actuators.odometry_origin, g.actuators.odometry
-            c, s = np.cos(o[:, 2]), np.sin(o[:, 2])
-            x = o[:, 0] + c * e[:, 0] - s * e[:, 1]
-            y = o[:, 1] + s * e[:, 0] + c * e[:, 1]
-            out.append(np.column_stack([x, y, np.arctan2(np.sin(o[:, 2] + e[:, 2]), np.cos(o[:, 2] + e[:, 2]))]))
-        return np.vstack(out)
+        return np.vstack([odometry.in_world(g.actuators.odometry_origin, g.actuators.odometry) for g in self.groups])
 
     def object_positions(self) -> np.ndarray:
         """World truth: (M, 3) object positions, m."""
@@ -149,6 +143,11 @@ class World:
     def shapes_changed(self) -> None:
         """Scenario logic moved bodies within a tick: the next ``shapes`` call recomputes."""
         self._snapshot = None
+
+    @functools.cached_property
+    def root_bodies(self) -> np.ndarray:
+        """Body ids of every robot's root body (global robot order), then every object's."""
+        return np.concatenate([*(g.body_ids for g in self.groups), self.objects.body_ids]).astype(np.int64)
 
     @functools.cached_property
     def _state_table(self) -> np.ndarray:
