@@ -412,6 +412,8 @@ class TaskPartition(Controller):
         if name in ("selected_L", "selected_untried", "selected_fewest"):
             sel = m["selected"]
             if name == "selected_L":
+                if not (sel != NO_SELECTION).any():  # most cycles: nobody selects
+                    return np.full(len(sel), np.nan)
                 length = np.where(sel == 0, np.inf, sel * self.params["delta"]).astype(float)
                 if self.params["algorithm"] == "fixed" and self.params["L"] > 0:
                     length = np.where(sel > 0, float(self.params["L"]), length)

@@ -97,8 +97,8 @@ class Recorder:
 
     Args:
         world: the world being run (its static geometry is logged at once).
-        path: the .rrd file (written as the run goes: every FLUSH_SAMPLES samples or every
-            ``flush_seconds`` of wall time, whichever comes first).
+        path: the .rrd file (written as the run goes: the samples are sent every FLUSH_SAMPLES
+            samples, and waited for on disk every ``flush_seconds`` of wall time).
         senses: also record each robot's sensor readings.
     """
 
@@ -228,8 +228,10 @@ class Recorder:
         if self.senses and senses:  # the readings the controllers last acted on (none before the first tick)
             self._senses_t.append(t)
             self._senses.append({(g, k): np.asarray(v, float).copy() for g, s in senses.items() for k, v in s.items()})
-        if len(self._t) >= FLUSH_SAMPLES or time.monotonic() - self._flushed_at >= self.flush_seconds:
+        if time.monotonic() - self._flushed_at >= self.flush_seconds:
             self.flush()
+        elif len(self._t) >= FLUSH_SAMPLES:
+            self.flush(to_disk=False)
 
     def events(self, events: list[dict]) -> None:
         """Send events (dicts with t, robot, kind, detail) to the text log; ``events_sent`` counts
@@ -245,7 +247,10 @@ class Recorder:
             columns=rr.TextLog.columns(text=text, level=["INFO"] * len(text)),
         )
 
-    def flush(self) -> None:
+    def flush(self, to_disk: bool = True) -> None:
+        """Send the buffered samples; ``to_disk``: and wait until the file holds them (the stream
+        writes in the background either way: a flush every ``flush_seconds`` bounds what a killed
+        run's recording loses)."""
         for t, layout in self.world.layout_changes[self._layouts_sent :]:
             self._log_zones(t, layout)
         self._layouts_sent = len(self.world.layout_changes)
@@ -346,8 +351,9 @@ class Recorder:
         self._t, self._poses, self._states, self._objects, self._metrics = [], [], [], [], []
         self._odometry = []
         self._senses, self._senses_t = [], []
-        rec.flush()  # on disk: a killed run's recording is readable up to here
-        self._flushed_at = time.monotonic()
+        if to_disk:
+            rec.flush()  # on disk: a killed run's recording is readable up to here
+            self._flushed_at = time.monotonic()
 
     def video(self, path: Path, frame_times: list[float]) -> None:
         """Log the MP4 as a video asset, its frames placed on the sim_time timeline."""

@@ -240,7 +240,8 @@ class World:
         """Sensors phase: what the group's robots sense now (also kept as ``group.last_obs``)."""
         poses, shapes = self.shapes()
         objects = self.object_positions()
-        led_rgb = np.vstack([g.actuators.led_rgb for g in self.groups])
+        groups = self.groups
+        led_rgb = groups[0].actuators.led_rgb if len(groups) == 1 else np.vstack([g.actuators.led_rgb for g in groups])
         group.last_obs = self.senses.observe(
             group.senses,
             self.time,

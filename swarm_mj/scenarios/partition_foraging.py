@@ -27,6 +27,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
+import numba
 import numpy as np
 
 from swarm_mj.scenarios.base import Scenario, grip_without_handover
@@ -117,9 +118,7 @@ class PartitionForaging(Scenario):
         """A source position whose object has left gets one from the stock once it is clear."""
         pos = world.object_positions()[:, :2]
         # slots whose object is well inside them need no exact test (most slots, most ticks)
-        gap2 = ((pos[self.slot_obj] - self.slot_pos) ** 2).sum(axis=1)
-        settled = (self.slot_obj >= 0) & (gap2 < (0.99 * SLOT_LEFT) ** 2)
-        for k in np.flatnonzero(~settled):
+        for k in _unsettled(pos, self.slot_obj, self.slot_pos, (0.99 * SLOT_LEFT) ** 2):
             o = self.slot_obj[k]
             if o >= 0 and np.linalg.norm(pos[o] - self.slot_pos[k]) < SLOT_LEFT:
                 continue
@@ -212,3 +211,15 @@ class PartitionForaging(Scenario):
                 short = name.removeprefix("selected_")
                 out[f"{short}_share_q{q}"] = hits / seen
         return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _unsettled(pos, slot_obj, slot_pos, limit2):
+    """The source slots (indices) without an object, or whose object's centre ``pos`` (M, 2) is
+    ``limit2`` (squared, m^2) or more from the slot's."""
+    out = []
+    for k in range(len(slot_obj)):
+        o = slot_obj[k]
+        if o < 0 or (pos[o, 0] - slot_pos[k, 0]) ** 2 + (pos[o, 1] - slot_pos[k, 1]) ** 2 >= limit2:
+            out.append(k)
+    return np.array(out, np.int64)
