@@ -323,3 +323,47 @@ def test_a_controller_declaring_an_unknown_sense_is_refused():
 
     with pytest.raises(PluginError, match=r"SENSES must be None \(all\) or a tuple of proximity, light, ground"):
         _check_schema(Sniffer, "plugin x: controller sniffer")
+
+
+def test_compiled_noise_draws_the_numbers_numpy_draws():
+    """The kernels make U(-a, a) and N(0, sd) from ``Generator.random`` and ``standard_normal``
+    draws: bit for bit what ``Generator.uniform`` and ``normal`` give (so runs stay those of
+    earlier versions, seed for seed)."""
+    from swarm_mj.sensors import _blob_noise, _noisy
+
+    a, sd = 0.05, 0.02
+    values = np.random.default_rng(0).uniform(0.0, 0.3, (20, 24))
+    expected = np.clip(values * (1.0 + np.random.default_rng(7).uniform(-a, a, values.shape)), 0.0, 0.3)
+    got = _noisy(values.copy(), np.random.default_rng(7).random(values.shape), a, 0.0, 0.3, np.inf, 0.3)
+    assert np.array_equal(got, expected)
+    # the camera: the blobs seen, row by row, get N(0, sd) then the relative noise
+    idx = np.array([[0, 2, -1], [1, -1, -1]])
+    dist = np.array([[0.3, 0.5, np.inf], [0.01, np.inf, np.inf]])
+    r = np.random.default_rng(3)
+    seen = dist[idx >= 0]
+    seen = seen + r.normal(0.0, sd, seen.shape)
+    seen = np.maximum(seen * (1.0 + r.uniform(-a, a, seen.shape)), 0.0)
+    r = np.random.default_rng(3)
+    z, u = r.standard_normal(3), r.random(3)
+    _blob_noise(dist, idx, z, sd, u, a)
+    assert np.array_equal(dist[idx >= 0], seen) and np.isinf(dist[idx < 0]).all()
+
+
+def test_compiled_poses_wrap_as_numpy_does():
+    """The fast level's yaw and the odometry estimates, compiled, equal numpy's formulas bit for bit."""
+    from swarm_mj import odometry
+    from swarm_mj.fidelity import LEVELS
+
+    rng = np.random.default_rng(1)
+    qpos = rng.uniform(-50.0, 50.0, 300)
+    adr = np.arange(0, 300, 3)
+    expected = qpos[adr[:, None] + np.arange(3)]
+    expected[:, 2] = np.angle(np.exp(1j * expected[:, 2]))
+    assert np.array_equal(LEVELS["fast"].read_poses(qpos, adr), expected)
+    o, e = rng.uniform(-5, 5, (50, 3)), rng.uniform(-5, 5, (50, 3))
+    c, s = np.cos(o[:, 2]), np.sin(o[:, 2])
+    yaw = o[:, 2] + e[:, 2]
+    want = np.column_stack(
+        [o[:, 0] + c * e[:, 0] - s * e[:, 1], o[:, 1] + s * e[:, 0] + c * e[:, 1], np.arctan2(np.sin(yaw), np.cos(yaw))]
+    )
+    assert np.array_equal(odometry.in_world(o, e), want)
