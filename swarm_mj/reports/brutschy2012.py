@@ -764,10 +764,10 @@ def _section_fig10(t: pd.DataFrame, figures: Path, t1: dict) -> tuple[list[str],
         total += len(checks)
         detail.append(f"{arena}: " + ", ".join(f"{short} {'✓' if ok else '✗'}" for short, _, ok in checks))
         failed += [f"{arena} {text}" for _, text, ok in checks if not ok]
-        lines.append(
-            f"- {arena}: " + "; ".join(f"{text} ({'holds' if ok else 'fails'})" for _, text, ok in checks) + "."
-        )
-    lines.append("")
+        lines += [
+            f"- {arena}: " + "; ".join(f"{text} ({'holds' if ok else 'fails'})" for _, text, ok in checks) + ".",
+            "",
+        ]
     seeds = sub.groupby("overrides").seed.nunique()
     paper_m, paper_k = set(np.arange(0.0, 50.1, 5.0)), {0.01, *np.arange(0.5, 5.01, 0.5)}
     missing_m = sorted(paper_m - set(sub.m))
