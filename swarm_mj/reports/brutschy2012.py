@@ -1710,7 +1710,7 @@ def _section_readings(
         "- `fold_switch_wait`: whether a wait that ends in a switch updates d^ of the subtask left (the paper "
         'updates d^ "whenever a robot completes a subtask"; a switch completes none).',
         "",
-        "Everything else as in the Fig. 11 and Fig. 13 sections (every robot first a storer); the runs column "
+        "Everything else as in the Fig. 11 and Fig. 13 sections (every robot first a harvester); the runs column "
         "gives each reading's seeds, and the notes above say which runs ran on earlier physics. "
         "Fig. 11's checks: m = 8's six quantiles within ± 0.05 of the paper's, m = 50's and m = 0's orderings "
         "against m = 8 (two each); Fig. 13's: R rose towards 0.67 in ≥ 80 % of the runs, median P/P_max18 "
@@ -2123,12 +2123,9 @@ REASONS = {
     "fig11_m0": "see the S_2min and P/P_max18 columns of the Fig. 11 section",
     "fig11_m8": "our P_max18 and R_opt come from few Table 1 seeds, which moves P/P_max18 and the MAE against our "
     "R_opt; the MAE against the paper's 0.67 is in the Fig. 11 table too",
-    "fig11_m50": "the robots start as storers (R = 1) waiting in the interface with no harvester to meet, so their "
-    "waits grow until even m = 50 switches them, and the swarm reaches a mixed allocation early (the R at 5 / 10 "
-    "min column), after which m = 50 hardly switches. The paper does not say its robots' first role: started as "
-    "harvesters instead (first_role = harvest, the numbers after the default's in this row, and the first-role "
-    "section) the swarm stays below R_opt for long with m = 50 and P/P_max18 and the MAE come near the paper's; "
-    "started half and half at random the swarm begins near R_opt, P stays high and only the MAE grows",
+    "fig11_m50": "with m = 50 the robots hardly switch, so the allocation stays near the one they start with: "
+    "the paper does not say its robots' first role; ours start as harvesters (first_role = harvest), and the "
+    "first-role section gives m = 50's numbers when they start as storers or half and half at random",
     "fig12": "few seeds per N (the paper ran 100)",
 }
 STATUS_ORDER = [
