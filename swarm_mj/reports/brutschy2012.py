@@ -544,9 +544,10 @@ def _layout_status(ours: dict | None, text: dict) -> tuple:
     ours_txt = "not run" if ours is None else f"{ours['r_opt']:.2f}"
     found = f"store side 3.0 m (our `brutschy2012-asymmetric`): R_opt {ours_txt}; harvest side 3.0 m (the text's, "
     found += f"`brutschy2012-{MIRRORED}`): R_opt {r_text:.2f}"
-    runs = _runs_note(text["runs"], "allocations")
+    runs = f"harvest side 3.0 m: {_runs_note(text['runs'], 'allocations')}"
     if ours is None:
         return ("Table 1, asymmetric: which side is long", f"R_opt {paper:.2f}", found, runs, "–", "", "")
+    runs = f"store side 3.0 m: {_runs_note(ours['runs'], 'allocations')}; {runs}"
     ours_nearer = abs(ours["r_opt"] - paper) < abs(r_text - paper)
     why = (
         f"with the text's literal layout (harvest side 3.0 m, store side 1.5 m) the median R_opt over "
