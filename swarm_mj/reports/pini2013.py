@@ -700,38 +700,43 @@ def _section_long(t: pd.DataFrame, s: pd.DataFrame) -> tuple[list[str], dict[str
         whole = g.groupby("case").objects_delivered.median()
         second = g.groupby("case").objects_delivered_second_half.median()
         fixed = [c for c in whole.index if c.startswith("fixed")]
-        if "cost-based" not in whole.index or not fixed:
+        if not fixed:
             continue
         best = whole[fixed].idxmax()
-        rows.append(
-            dict(
-                h=h,
-                n=n,
-                sg=sg,
-                whole=whole["cost-based"] / whole[best],
-                second=second["cost-based"] / second[best],
-                rand=whole.get("random init", float("nan")),
-                cb=whole["cost-based"],
-                best=best,
+        # "cost-based" is today's reading; other cost-based cases (a reading run at this length) are
+        # measured the same way but do not count towards the check.
+        for case in sorted(set(g[g.algorithm == "cost_based"].case), key=lambda c: c != "cost-based"):
+            rows.append(
+                dict(
+                    h=h,
+                    n=n,
+                    sg=sg,
+                    case=case,
+                    whole=whole[case] / whole[best],
+                    second=second[case] / second[best],
+                    rand=whole.get("random init", float("nan")),
+                    cb=whole[case],
+                    best=best,
+                )
             )
-        )
     longest = max((r["h"] for r in rows), default=None)
     checks = []
     lines.append("")
     for r in rows:
+        who = "" if r["case"] == "cost-based" else f" ({r['case']}, a reading: not in the check)"
         text = (
-            f"{r['h']:g} h, N = {r['n']}, {_sigma_label(r['sg'])}: {r['whole']:.2f} of the best fixed L run "
+            f"{r['h']:g} h, N = {r['n']}, {_sigma_label(r['sg'])}{who}: {r['whole']:.2f} of the best fixed L run "
             f"({r['best']}) over the whole run ({r['second']:.2f} in the second half)"
         )
         if np.isfinite(r["rand"]):
             text += f", cost-based {r['cb']:.0f} against random_init {r['rand']:.0f}"
         if "sweep" in s:
-            q4 = s[(s.sweep == "pini2013_long") & (s.algorithm == "cost_based") & (s.quarter == 4)]
+            q4 = s[(s.sweep == "pini2013_long") & (s.case == r["case"]) & (s.quarter == 4)]
             q4 = q4[(q4.duration_h == r["h"]) & (q4.N == r["n"]) & (q4.sigma == r["sg"])]
             if not q4.empty:
                 text += f"; the cost-based robots' most selected L in the last quarter: {_mode(q4)} m"
         lines.append(f"- {text}.")
-        if r["h"] == longest:
+        if r["h"] == longest and r["case"] == "cost-based":
             checks += [r["whole"] >= 0.9] + ([r["cb"] > r["rand"]] if np.isfinite(r["rand"]) else [])
     held = sum(checks)
     detail = (
