@@ -974,20 +974,30 @@ def _section_fidelity(t: pd.DataFrame) -> tuple[list[str], str]:
     lines += [
         f"`fidelity_check.toml`: {_runs_note(sub)}.",
         "",
-        "| case | fidelity | delivered, median | times lost, median | runs | wall s per simulated h |",
-        "|---|---|---|---|---|---|",
+        "| case | fidelity | delivered, median | seeds' range | times lost, median | runs | wall s per simulated h |",
+        "|---|---|---|---|---|---|---|",
     ]
     med = {}
     for (case, fid), g in sub.groupby(["case", "fidelity"]):
         med[(case, fid)] = g.objects_delivered.median()
         lines.append(
-            f"| {case} | {fid} | {med[(case, fid)]:.0f} | {g.times_lost.median():.0f} | {len(g)} | "
+            f"| {case} | {fid} | {med[(case, fid)]:.0f} | {g.objects_delivered.min():.0f}-"
+            f"{g.objects_delivered.max():.0f} | {g.times_lost.median():.0f} | {len(g)} | "
             f"{(g.wall_seconds / g.duration_h).median():.0f} |"
         )
     ratios = [med[(c, "fast")] / med[(c, "full")] for c, f in med if f == "full" and (c, "fast") in med]
     verdict = "within 15 %" if ratios and all(abs(r - 1) <= 0.15 for r in ratios) else "differ by more than 15 %"
     detail = ", ".join(f"{r:.2f}" for r in ratios)
-    lines += ["", f"Fast / full medians of delivered objects: {detail} ({verdict}).", ""]
+    apart = []  # cases whose seeds' ranges at the two levels do not overlap
+    for c in sorted({c for c, _ in med}):
+        fast = sub[(sub.case == c) & (sub.fidelity == "fast")].objects_delivered
+        full = sub[(sub.case == c) & (sub.fidelity == "full")].objects_delivered
+        if len(fast) and len(full) and (fast.max() < full.min() or fast.min() > full.max()):
+            apart.append(f"{c} (fast {'below' if fast.max() < full.min() else 'above'})")
+    lines += ["", f"Fast / full medians of delivered objects: {detail} ({verdict})."]
+    if apart:
+        lines.append(f"The seeds' ranges of the two levels do not overlap for {', '.join(apart)}.")
+    lines.append("")
     return lines, f"{verdict} (fast / full = {detail})"
 
 
