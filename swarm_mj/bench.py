@@ -4,8 +4,9 @@ for 18 ... 1000 robots, at both fidelity levels.
 The cases are the scenario files of ``runs/bench/``. Each runs in a fresh process (so its peak
 memory is its own): a warm-up, then the scenario's duration through the same loop as
 ``swarm-mj run`` (``runner.simulate``) with every phase of the tick timed (physics, sensors,
-controllers, actuation, scenario) and a recording taken as ``swarm-mj run --record`` would
-(recording).
+controllers, actuation, scenario), and at each sample the bodies' check (checks), the scenario's
+metrics (scenario) and the outputs written as ``swarm-mj run --record`` writes them: trajectories,
+metrics and the Rerun recording (recording).
 
 Each run case also measures its **physics floor**: a fresh world of the same scenario and seed,
 the same warm-up, then the timed stretch stepped by ``mj_step`` alone, each control period's
@@ -336,7 +337,7 @@ def _result(queue, proc, what: str) -> dict:
 
 HEADER = (
     f"{'case':<12} {'fidelity':<5} {'robots':>6} {'RTF':>8} {'target':>6} {'floor':>8} {'of fl.':>6} {'us/step':>8} "
-    f"{'physics':>7} {'sensors':>7} {'control':>7} {'actuat.':>7} {'scen.':>6} {'record':>6} {'MB':>6}"
+    f"{'physics':>7} {'sensors':>7} {'control':>7} {'actuat.':>7} {'scen.':>6} {'checks':>6} {'record':>6} {'MB':>6}"
 )
 
 
@@ -353,7 +354,7 @@ def format_row(r: dict) -> str:
         f"{r['case']:<12} {r['fidelity']:<5} {r['robots']:>6} {r['real_time_factor']:>8.1f} {target:>6} {floor} "
         f"{r['us_per_step']:>8.0f} {s.get('physics', 0):>7.0%} {s.get('sensors', 0):>7.0%} "
         f"{s.get('controllers', 0):>7.0%} {s.get('actuation', 0):>7.0%} {s.get('scenario', 0):>6.0%} "
-        f"{s.get('recording', 0):>6.0%} {r['peak_memory_mb']:>6.0f}{env}"
+        f"{s.get('checks', 0):>6.0%} {s.get('recording', 0):>6.0%} {r['peak_memory_mb']:>6.0f}{env}"
     )
 
 

@@ -60,9 +60,9 @@ from swarm_mj import mujoco_log, seeding
 from swarm_mj.bodies import Group
 from swarm_mj.config import Config, apply_override, load_config, read_toml, set_dotted, validate
 from swarm_mj.control import GRIP_NOTHING_IN_REACH, GRIP_OK, Command, Controller, Observation, RobotType
-from swarm_mj.physics_check import PhysicsError, check_bodies
+from swarm_mj.physics_check import PhysicsError
 from swarm_mj.registry import load_plugins
-from swarm_mj.runner import OutputExists, Sampler, json_default, summarize
+from swarm_mj.runner import OutputExists, Sampler, json_default, sample_stages, summarize
 from swarm_mj.sensors import last_readings
 from swarm_mj.world import World
 
@@ -168,8 +168,8 @@ class _EpisodeOutputs:
         self.recorder = Recorder(world, folder / "recording.rrd", senses, with_video=video)
         self.sampler = Sampler(world, folder / "trajectories.parquet", folder / "metrics.csv")
 
-    def sample(self) -> dict[str, float]:
-        poses, states, metrics = self.sampler.sample()
+    def sample(self, metrics: dict[str, float]) -> dict[str, float]:
+        poses, states, metrics = self.sampler.sample(metrics)
         self.recorder.sample(self.world.time, poses, states, metrics, last_readings(self.world.groups))
         self.recorder.events(self.world.events[self.recorder.events_sent :])
         return metrics
@@ -422,13 +422,8 @@ class SwarmTask(control.Task):
 
     def _sample(self) -> dict[str, float]:
         """A sample as ``swarm-mj run`` takes it (the bodies' check; the outputs when recording)."""
-        t0 = time.perf_counter()
-        world = self.world
-        check_bodies(world)
-        metrics = world.scenario.metrics(world) if self._outputs is None else self._outputs.sample()
-        if world.timer is not None:
-            world.timer["recording"] = world.timer.get("recording", 0.0) + time.perf_counter() - t0
-        return metrics
+        outputs = self._outputs
+        return sample_stages(self.world, lambda metrics: metrics if outputs is None else outputs.sample(metrics))
 
     def fail(self, message: str) -> None:
         """The physics failed: write the outputs up to the last good sample, marked failed."""

@@ -18,6 +18,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 import pandas as pd
@@ -31,6 +32,8 @@ from swarm_mj.outlock import output_lock
 from swarm_mj.physics_check import PhysicsError, check_bodies
 from swarm_mj.sensors import last_readings
 from swarm_mj.world import World
+
+T = TypeVar("T")
 
 
 class OutputExists(ValueError):
@@ -76,6 +79,24 @@ def check_output_dir(out: Path, force: bool) -> None:
         raise OutputExists(f"output folder {out} exists and is not empty (use --force to replace it)")
 
 
+def sample_stages(world: World, take: Callable[[dict[str, float]], T]) -> T:
+    """One sample: the bodies' check, the scenario's metrics, then ``take(metrics)`` (what the
+    run writes). With ``world.timer`` set each stage is charged to its own phase: "checks",
+    "scenario" and "recording" (`swarm-mj bench`'s columns)."""
+    clock = time.perf_counter
+    t0 = clock()
+    check_bodies(world)
+    t1 = clock()
+    metrics = world.scenario.metrics(world)
+    t2 = clock()
+    out = take(metrics)
+    timer = world.timer
+    if timer is not None:
+        for name, seconds in (("checks", t1 - t0), ("scenario", t2 - t1), ("recording", clock() - t2)):
+            timer[name] = timer.get(name, 0.0) + seconds
+    return out
+
+
 class Sampler:
     """Collects, every sample period, the scenario's metrics and every robot's pose.
 
@@ -104,11 +125,13 @@ class Sampler:
         self.states: list[np.ndarray] = []
         self.carrying: list[np.ndarray] = []
 
-    def sample(self) -> tuple[np.ndarray, np.ndarray, dict[str, float]]:
+    def sample(self, metrics: dict[str, float] | None = None) -> tuple[np.ndarray, np.ndarray, dict[str, float]]:
+        """Take a sample now: ``metrics`` the scenario's (computed here if not given)."""
         w = self.world
         poses = w.poses()
         states = np.concatenate([g.controller.state for g in w.groups]).astype(int)
-        metrics = w.scenario.metrics(w)
+        if metrics is None:
+            metrics = w.scenario.metrics(w)
         self.t.append(w.time)
         self.metrics.append(metrics)
         self.poses.append(poses)
@@ -195,14 +218,13 @@ def simulate(
     ticks = round((run_cfg.duration if duration is None else duration) / run_cfg.control_period)
     per_sample = round(run_cfg.sample_period / run_cfg.control_period)
 
-    def take_sample() -> None:
-        t0 = time.perf_counter()
-        check_bodies(world)
-        values = sampler.sample()
+    def take(metrics: dict[str, float]) -> None:
+        values = sampler.sample(metrics)
         if on_sample is not None:
             on_sample(*values)
-        if world.timer is not None:
-            world.timer["recording"] = world.timer.get("recording", 0.0) + time.perf_counter() - t0
+
+    def take_sample() -> None:
+        sample_stages(world, take)
 
     take_sample()
     if on_tick is not None:

@@ -336,7 +336,7 @@ def test_bench_writes_json(tmp_path):
     r = results[0]
     for key in ("case", "fidelity", "robots", "real_time_factor", "us_per_step", "share", "machine"):
         assert key in r
-    assert set(r["share"]) >= {"physics", "sensors", "controllers", "scenario", "recording"}
+    assert set(r["share"]) >= {"physics", "sensors", "controllers", "scenario", "checks", "recording"}
     # the timed phases cover the loop: what no phase accounts for is a small remainder
     timed = {k: v for k, v in r["share"].items() if k != "other"}
     assert all(0 < v < 1 for v in timed.values()), timed
