@@ -2,8 +2,9 @@
 for 18 ... 1000 robots, at both fidelity levels.
 
 The cases are the scenario files of ``runs/bench/``. Each runs in a fresh process (so its peak
-memory is its own): a warm-up, then the scenario's duration through the same loop as
-``swarm-mj run`` (``runner.simulate``) with every phase of the tick timed (physics, sensors,
+memory is its own): a warm-up (through the same loop, sampling and recording into throwaway
+files, so every phase's first-use costs fall before the timing), then the scenario's duration
+through the same loop as ``swarm-mj run`` (``runner.simulate``) with every phase of the tick timed (physics, sensors,
 controllers, actuation, scenario), and at each sample the bodies' check (checks), the scenario's
 metrics (scenario) and the outputs written as ``swarm-mj run --record`` writes them: trajectories,
 metrics and the Rerun recording (recording).
@@ -162,15 +163,23 @@ def _time_run(config: Config, quick: bool) -> _Timed:
 
     world = World(config)
     run = config.run
-    world.run(min(WARM_UP, run.duration))
     seconds = run.duration * (QUICK_FRACTION if quick else 1.0)
-    logged = []
-    for g in world.groups:
-        g.actuators.drive = _LoggedDrive(g.actuators.drive)
-        logged.append(g.actuators.drive)
-    world.timer = timer = defaultdict(float)
-    steps0 = world.physics_steps
     with tempfile.TemporaryDirectory() as tmp:
+        # the warm-up goes through the timed loop, sampling and recording into throwaway files, so
+        # that every phase's first use (numba's cached kernels, pyarrow's Parquet writer, pandas'
+        # CSV writer, Rerun's encoders) falls before the timed stretch, the recording's as well
+        # as the senses'; it reads the world only, so the floor's plain warm-up ends in the same state
+        warm = Recorder(world, Path(tmp) / "warm-up.rrd")
+        sampler = Sampler(world, Path(tmp) / "warm-up.parquet", Path(tmp) / "warm-up.csv")
+        simulate(world, sampler, lambda *sample: warm.sample(world.time, *sample), duration=min(WARM_UP, run.duration))
+        sampler.close()
+        warm.close()
+        logged = []
+        for g in world.groups:
+            g.actuators.drive = _LoggedDrive(g.actuators.drive)
+            logged.append(g.actuators.drive)
+        world.timer = timer = defaultdict(float)
+        steps0 = world.physics_steps
         recorder = Recorder(world, Path(tmp) / "bench.rrd")
         t0 = time.perf_counter()
         sampler = Sampler(world, Path(tmp) / "trajectories.parquet", Path(tmp) / "metrics.csv")  # as `run` writes
