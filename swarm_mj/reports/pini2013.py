@@ -997,6 +997,14 @@ def _section_fidelity(t: pd.DataFrame) -> tuple[list[str], str]:
     lines += ["", f"Fast / full medians of delivered objects: {detail} ({verdict})."]
     if apart:
         lines.append(f"The seeds' ranges of the two levels do not overlap for {', '.join(apart)}.")
+    of_best = []  # Fig. 7's measure at each level: cost-based over the best fixed L run
+    for fid in ("full", "fast"):
+        fixed = {c: m for (c, f), m in med.items() if f == fid and c.startswith("fixed")}
+        if fixed and ("cost-based", fid) in med:
+            best = max(fixed, key=fixed.get)
+            of_best.append(f"{fid} {med[('cost-based', fid)] / fixed[best]:.2f} ({best} best)")
+    if of_best:
+        lines.append(f"Cost-based over the best fixed L run, at each level: {'; '.join(of_best)}.")
     lines.append("")
     return lines, f"{verdict} (fast / full = {detail})"
 
