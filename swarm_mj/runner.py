@@ -208,7 +208,7 @@ def simulate(
     was sampled before is all good.
 
     The one control loop of ``swarm-mj run``, ``sweep`` and ``bench``. With ``world.timer`` set,
-    sampling and ``on_sample`` are timed as the "recording" phase.
+    each sample's stages are timed as ``sample_stages`` says (``on_sample`` as "recording").
 
     Args:
         on_sample: called with (poses, states, metrics) after each sample.
