@@ -816,6 +816,7 @@ def _section_differences(t: pd.DataFrame, s: pd.DataFrame, tested: list[str], lo
         "once D^ overestimates D).",
         f"- Time to learn: our Fig. 7 runs last 2 h, the paper's 20 h; at its length (section 'Fig. 7 at the "
         f"paper's run length'): {long}.",
+        *_fidelity_lines(t),
         *_learning_lines(every),
         "- Two departures from the paper found by a review (2026-12-22) are fixed in every run of these tables: a "
         "trip with L_np updated the index recomputed from its distance, so once D^ (a running maximum of noisy "
@@ -838,6 +839,25 @@ def _section_differences(t: pd.DataFrame, s: pd.DataFrame, tested: list[str], lo
         lines += ["Untested readings that may matter (each needs its sweep run: section 'Readings tested'):", ""]
         lines += untested + [""]
     return lines
+
+
+def _fidelity_lines(t: pd.DataFrame) -> list[str]:
+    """Whether the fast level makes the cost-based robots' gap: Fig. 7's measure at both levels."""
+    sub = t[t.sweep == "pini2013_fidelity"]
+    of_best = _of_best_by_level(sub)
+    if set(of_best) != {"full", "fast"}:
+        return []
+    med = sub.groupby(["case", "fidelity"]).objects_delivered.median().unstack()
+    fixed = (med.fast / med.full)[[c for c in med.index if c.startswith("fixed")]].dropna()
+    full, fast = of_best["full"][0], of_best["fast"][0]
+    effect = "widens the gap" if fast < full else "does not widen the gap"
+    return [
+        f"- The fast level: in the fidelity check (section 'Fidelity check') cost-based delivers {full:.2f} of the "
+        f"best fixed L in full 3D and {fast:.2f} at the fast level; the fixed lengths deliver "
+        f"{fixed.min():.2f}-{fixed.max():.2f} as much at the fast level as in full 3D, cost-based "
+        f"{med.fast['cost-based'] / med.full['cost-based']:.2f}: the fast level {effect}"
+        + (", but the gap is there in full 3D too." if full < 0.9 else ".")
+    ]
 
 
 def _conds(conds: list[tuple]) -> str:
@@ -966,6 +986,19 @@ def _section_readings(t: pd.DataFrame) -> tuple[list[str], list[str]]:
     return lines, tested
 
 
+def _of_best_by_level(sub: pd.DataFrame) -> dict[str, tuple[float, str]]:
+    """Fig. 7's measure at each fidelity level of the fidelity check's rows ``sub``: {level: (median
+    delivered of cost-based over the best fixed L's, that fixed case)}, for the levels with both."""
+    out = {}
+    for fid in ("full", "fast"):
+        here = sub[sub.fidelity == fid]
+        case, rows = _best_fixed(here[here.algorithm == "fixed"])
+        cost = here[here.case == "cost-based"]
+        if case and not cost.empty:
+            out[fid] = (cost.objects_delivered.median() / rows.objects_delivered.median(), case)
+    return out
+
+
 def _section_fidelity(t: pd.DataFrame) -> tuple[list[str], str]:
     sub = t[t.sweep == "pini2013_fidelity"]
     lines = ["## Fidelity check: full 3D against the fast level", ""]
@@ -985,9 +1018,10 @@ def _section_fidelity(t: pd.DataFrame) -> tuple[list[str], str]:
             f"{g.objects_delivered.max():.0f} | {g.times_lost.median():.0f} | {len(g)} | "
             f"{(g.wall_seconds / g.duration_h).median():.0f} |"
         )
-    ratios = [med[(c, "fast")] / med[(c, "full")] for c, f in med if f == "full" and (c, "fast") in med]
-    verdict = "within 15 %" if ratios and all(abs(r - 1) <= 0.15 for r in ratios) else "differ by more than 15 %"
-    detail = ", ".join(f"{r:.2f}" for r in ratios)
+    ratios = {c: med[(c, "fast")] / med[(c, "full")] for c, f in med if f == "full" and (c, "fast") in med}
+    within = ratios and all(abs(r - 1) <= 0.15 for r in ratios.values())
+    verdict = "within 15 %" if within else "differ by more than 15 %"
+    detail = ", ".join(f"{c} {r:.2f}" for c, r in ratios.items())
     apart = []  # cases whose seeds' ranges at the two levels do not overlap
     for c in sorted({c for c, _ in med}):
         fast = sub[(sub.case == c) & (sub.fidelity == "fast")].objects_delivered
@@ -997,14 +1031,10 @@ def _section_fidelity(t: pd.DataFrame) -> tuple[list[str], str]:
     lines += ["", f"Fast / full medians of delivered objects: {detail} ({verdict})."]
     if apart:
         lines.append(f"The seeds' ranges of the two levels do not overlap for {', '.join(apart)}.")
-    of_best = []  # Fig. 7's measure at each level: cost-based over the best fixed L run
-    for fid in ("full", "fast"):
-        fixed = {c: m for (c, f), m in med.items() if f == fid and c.startswith("fixed")}
-        if fixed and ("cost-based", fid) in med:
-            best = max(fixed, key=fixed.get)
-            of_best.append(f"{fid} {med[('cost-based', fid)] / fixed[best]:.2f} ({best} best)")
+    of_best = _of_best_by_level(sub)
     if of_best:
-        lines.append(f"Cost-based over the best fixed L run, at each level: {'; '.join(of_best)}.")
+        text = "; ".join(f"{fid} {r:.2f} ({best} best)" for fid, (r, best) in of_best.items())
+        lines.append(f"Cost-based over the best fixed L run, at each level: {text}.")
     lines.append("")
     return lines, f"{verdict} (fast / full = {detail})"
 
