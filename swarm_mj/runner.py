@@ -125,13 +125,11 @@ class Sampler:
         self.states: list[np.ndarray] = []
         self.carrying: list[np.ndarray] = []
 
-    def sample(self, metrics: dict[str, float] | None = None) -> tuple[np.ndarray, np.ndarray, dict[str, float]]:
-        """Take a sample now: ``metrics`` the scenario's (computed here if not given)."""
+    def sample(self, metrics: dict[str, float]) -> tuple[np.ndarray, np.ndarray, dict[str, float]]:
+        """Take a sample now, with ``metrics`` the scenario's (``sample_stages`` computes them)."""
         w = self.world
         poses = w.poses()
         states = np.concatenate([g.controller.state for g in w.groups]).astype(int)
-        if metrics is None:
-            metrics = w.scenario.metrics(w)
         self.t.append(w.time)
         self.metrics.append(metrics)
         self.poses.append(poses)

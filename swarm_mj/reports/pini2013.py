@@ -847,15 +847,15 @@ def _fidelity_lines(t: pd.DataFrame) -> list[str]:
     of_best = _of_best_by_level(sub)
     if set(of_best) != {"full", "fast"}:
         return []
-    med = sub.groupby(["case", "fidelity"]).objects_delivered.median().unstack()
-    fixed = (med.fast / med.full)[[c for c in med.index if c.startswith("fixed")]].dropna()
+    ratios = _fast_over_full(sub)
+    fixed = [r for c, r in ratios.items() if c.startswith("fixed")]
     full, fast = of_best["full"][0], of_best["fast"][0]
     effect = "widens the gap" if fast < full else "does not widen the gap"
     return [
         f"- The fast level: in the fidelity check (section 'Fidelity check') cost-based delivers {full:.2f} of the "
         f"best fixed L in full 3D and {fast:.2f} at the fast level; the fixed lengths deliver "
-        f"{fixed.min():.2f}-{fixed.max():.2f} as much at the fast level as in full 3D, cost-based "
-        f"{med.fast['cost-based'] / med.full['cost-based']:.2f}: the fast level {effect}"
+        f"{min(fixed):.2f}-{max(fixed):.2f} as much at the fast level as in full 3D, cost-based "
+        f"{ratios['cost-based']:.2f}: the fast level {effect}"
         + (", but the gap is there in full 3D too." if full < 0.9 else ".")
     ]
 
@@ -986,6 +986,15 @@ def _section_readings(t: pd.DataFrame) -> tuple[list[str], list[str]]:
     return lines, tested
 
 
+def _fast_over_full(sub: pd.DataFrame) -> dict[str, float]:
+    """The fidelity check's rows ``sub``: per case run at both levels, the median delivered at the fast
+    level over the median in full 3D (cases in order)."""
+    med = sub.groupby(["case", "fidelity"]).objects_delivered.median().unstack()
+    if not {"fast", "full"} <= set(med.columns):
+        return {}
+    return (med.fast / med.full).dropna().to_dict()
+
+
 def _of_best_by_level(sub: pd.DataFrame) -> dict[str, tuple[float, str]]:
     """Fig. 7's measure at each fidelity level of the fidelity check's rows ``sub``: {level: (median
     delivered of cost-based over the best fixed L's, that fixed case)}, for the levels with both."""
@@ -1018,7 +1027,7 @@ def _section_fidelity(t: pd.DataFrame) -> tuple[list[str], str]:
             f"{g.objects_delivered.max():.0f} | {g.times_lost.median():.0f} | {len(g)} | "
             f"{(g.wall_seconds / g.duration_h).median():.0f} |"
         )
-    ratios = {c: med[(c, "fast")] / med[(c, "full")] for c, f in med if f == "full" and (c, "fast") in med}
+    ratios = _fast_over_full(sub)
     within = ratios and all(abs(r - 1) <= 0.15 for r in ratios.values())
     verdict = "within 15 %" if within else "differ by more than 15 %"
     detail = ", ".join(f"{c} {r:.2f}" for c, r in ratios.items())
