@@ -4,10 +4,10 @@ for 18 ... 1000 robots, at both fidelity levels.
 The cases are the scenario files of ``runs/bench/``. Each runs in a fresh process (so its peak
 memory is its own): a warm-up (through the same loop, sampling and recording into throwaway
 files, so every phase's first-use costs fall before the timing), then the scenario's duration
-through the same loop as ``swarm-mj run`` (``runner.simulate``) with every phase of the tick timed (physics, sensors,
-controllers, actuation, scenario), and at each sample the bodies' check (checks), the scenario's
-metrics (scenario) and the outputs written as ``swarm-mj run --record`` writes them: trajectories,
-metrics and the Rerun recording (recording).
+through the same loop as ``swarm-mj run`` (``runner.simulate``) with every phase of the tick
+timed (physics, sensors, controllers, actuation, scenario), and at each sample the bodies' check
+(checks), the scenario's metrics (scenario) and the outputs written as ``swarm-mj run --record``
+writes them: trajectories, metrics and the Rerun recording (recording).
 
 Each run case also measures its **physics floor**: a fresh world of the same scenario and seed,
 the same warm-up, then the timed stretch stepped by ``mj_step`` alone, each control period's
