@@ -273,11 +273,13 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from swarm_mj.sweep import load_sweep, run_sweep, tls_security
+    from swarm_mj.sweep import load_sweep, run_sweep, start_worker_server, tls_security
 
     if args.workers is not None and args.workers < 1:
         print(f"swarm-mj sweep: --workers {args.workers} must be >= 1", file=sys.stderr)
         return EXIT_USAGE
+    if args.scheduler is None:
+        start_worker_server()  # the local workers' imports, beside this process's own work
     try:
         load_plugins(args.plugins)
         seeds = args.repetitions if args.seeds is None else args.seeds

@@ -98,6 +98,10 @@ class Registry:
     def values(self) -> list[type]:
         return [e.cls for e in self.entries.values()]
 
+    def modules(self) -> list[str]:
+        """The modules of the installed entry points, without importing them."""
+        return sorted({ep.module for ep in metadata.entry_points(group=self.group)})
+
     def refresh(self) -> None:
         """Forget what was loaded (entry points are read again on next use)."""
         self._entries = None

@@ -433,7 +433,7 @@ def _connect(scheduler: str, security):
 def _run_sweep(
     sweep: Sweep, out: Path, workers: int | None, scheduler: str | None, resume: bool, quiet: bool, security
 ) -> pd.DataFrame:
-    from dask.distributed import Client, LocalCluster, as_completed
+    from dask.distributed import Client, as_completed
     from tqdm import tqdm
 
     store = Store(out)
@@ -442,10 +442,7 @@ def _run_sweep(
     if scheduler:
         client = _connect(scheduler, security)
     else:
-        n = workers or os.cpu_count() or 1
-        cluster = LocalCluster(
-            n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=40
-        )
+        cluster = local_cluster(workers or os.cpu_count() or 1)
         client = Client(cluster)
     failures = 0
     try:
@@ -474,6 +471,40 @@ def _run_sweep(
         if cluster is not None:
             cluster.close()
     return store.write_tables(sweep)
+
+
+def local_cluster(n_workers: int):
+    """A Dask ``LocalCluster`` of ``n_workers`` single-threaded processes on this machine,
+    forked from ``start_worker_server``'s server."""
+    import dask
+    from dask.distributed import LocalCluster
+
+    with dask.config.set({"distributed.worker.multiprocessing-method": start_worker_server()}):
+        return LocalCluster(
+            n_workers=n_workers, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=40
+        )
+
+
+def start_worker_server() -> str:
+    """Start (once per process) the forkserver that a local cluster's workers are forked from,
+    importing what a run needs while this process goes on; returns the multiprocessing method
+    for Dask's configuration. Call it early: the imports overlap with reading the sweep.
+
+    Dask's default, ``spawn``, starts every worker as a fresh interpreter that imports Dask, then
+    this command's main module, then at its first run the simulator and the controllers: about
+    2.5 s of every sweep that a second worker does not share out. A forked worker starts with
+    all of it loaded, from a server that has no threads to fork."""
+    import multiprocessing
+    from multiprocessing import forkserver
+
+    from swarm_mj.registry import CONTROLLERS, SCENARIOS
+
+    preload = ["distributed", "swarm_mj.cli", "swarm_mj.sweep", "swarm_mj.world", "swarm_mj.runner"]
+    multiprocessing.get_context("forkserver").set_forkserver_preload(
+        preload + CONTROLLERS.modules() + SCENARIOS.modules()
+    )
+    forkserver.ensure_running()
+    return "forkserver"
 
 
 def _ship_plugins(client, plugins: tuple[str, ...]) -> tuple[str, ...]:

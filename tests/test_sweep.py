@@ -59,6 +59,25 @@ def test_one_worker_gives_the_same_table(local, tmp_path):
         assert (out / "series" / path.name).read_bytes() == path.read_bytes(), path.name
 
 
+def _loaded(names: tuple[str, ...]) -> list[bool]:
+    return [name in sys.modules for name in names]
+
+
+def test_local_workers_start_with_the_simulator_loaded():
+    """Local workers fork from a server that imported what a run needs, before any run (Dask's
+    default starts each as a fresh interpreter that imports it all at its first run)."""
+    from dask.distributed import Client
+
+    from swarm_mj.registry import CONTROLLERS
+    from swarm_mj.sweep import local_cluster
+
+    names = ("distributed", "swarm_mj.world", "swarm_mj.runner", *CONTROLLERS.modules())
+    assert "swarm_mj.controllers.task_partition" in names
+    with local_cluster(2) as cluster, Client(cluster) as client:
+        loaded = client.run(_loaded, names)
+    assert len(loaded) == 2 and all(all(flags) for flags in loaded.values()), loaded
+
+
 def test_killed_sweep_resumes_without_redoing_finished_runs(tmp_path):
     sweep = tmp_path / "sweep.toml"
     (tmp_path / "tiny.toml").write_text((DATA / "tiny.toml").read_text().replace("duration = 20.0", "duration = 60.0"))
