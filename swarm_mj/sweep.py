@@ -493,11 +493,15 @@ def start_worker_server() -> str:
     Dask's default, ``spawn``, starts every worker as a fresh interpreter that imports Dask, then
     this command's main module, then at its first run the simulator and the controllers: about
     2.5 s of every sweep that a second worker does not share out. A forked worker starts with
-    all of it loaded, from a server that has no threads to fork."""
+    all of it loaded, from a server that has no threads to fork. Where there is no forkserver
+    (Windows), workers spawn as Dask's default has them."""
     import multiprocessing
     from multiprocessing import forkserver
 
     from swarm_mj.registry import CONTROLLERS, SCENARIOS
+
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return "spawn"
 
     preload = ["distributed", "swarm_mj.cli", "swarm_mj.sweep", "swarm_mj.world", "swarm_mj.runner"]
     multiprocessing.get_context("forkserver").set_forkserver_preload(
