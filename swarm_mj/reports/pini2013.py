@@ -132,13 +132,13 @@ READINGS = {
         "gives neither the range of the random value nor what its first update does)",
     ),
     "pini2013_reading_combined": (
-        "three controller readings together",
+        "two controller readings together",
         "reading_combined.toml",
-        'initial_cost_mode = "known_mean", ignore_objects_on_return = true, nest_index = "shorter"',
-        "the three controller readings that raised the share of the best fixed L beyond the seeds' range in "
-        "some condition, one at a time (initial costs on the measured scale, objects ignored on the way back, the "
-        "next shorter L_i at the nest), switched together; the readings of the world (grip time, Alg. 1), which "
-        "lowered it in most conditions, are left out",
+        'initial_cost_mode = "first_measured", nest_index = "shorter"',
+        "the controller readings that raised the share of the best fixed L beyond the seeds' range in some "
+        "condition and lowered it in none, one at a time (the first measured cost replacing the draw, the next "
+        "shorter L_i at the nest), switched together; initial costs on the measured scale is the other value of "
+        "the same setting; the readings of the world (grip time, Alg. 1) change every robot and are left out",
     ),
 }
 #: the readings of 'Where we differ' a sweep tests (sweep name: the bullet while it has no runs in the tables)
