@@ -573,3 +573,16 @@ def test_search_section_sets_each_sweep_condition_beside_the_turning_runs():
         status["search"][2]
         == "turn → sweep, median P: P_max4 10 → 40, R_opt 0.25 → 0.50 (turn: N_s 1–3); method N = 18: 380 → 390"
     )
+
+
+def test_table1_names_the_seeds_that_ran_only_the_optimums_neighbourhood():
+    from swarm_mj.reports.brutschy2012 import _partial_seeds, fixed_allocations
+
+    full = [dict(seed=s, n_store=n, N=18, objects_collected=100 + n) for s in (1, 2) for n in range(1, 18)]
+    # seeds 6-7 ran N_s 10-14 only; their best there is N_s = 11 (not the design's best, 17)
+    near = [dict(seed=s, n_store=n, N=18, objects_collected=200 - abs(n - 11)) for s in (6, 7) for n in range(10, 15)]
+    assert _partial_seeds("asymmetric", pd.DataFrame(full)) == []
+    (line,) = _partial_seeds("asymmetric", pd.DataFrame(full + near))
+    assert "seeds 6–7 ran N_s = 10–14 only" in line
+    res = fixed_allocations(pd.DataFrame(full + near))
+    assert list(res["r_opt_per_seed"] * 18) == [17, 17, 11, 11]

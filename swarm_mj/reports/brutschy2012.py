@@ -424,9 +424,10 @@ def _section_table1(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict, di
     ]
     qs = (0.01, 0.25, 0.5, 0.75, 0.99)
     fig, ax = plt.subplots(figsize=(6, 3.5))
-    status = {}
+    status, notes = {}, []
     for arena, res in sorted(t1.items()):
         ns = sorted(res["curve"].index)
+        notes += _partial_seeds(arena, res["runs"])
         lines.append(
             f"| {arena} | {q(res['r_opt_per_seed'], qs)} | {PAPER['table1'][arena]['r_opt']} | "
             f"{q(res['p_max_per_seed'], qs, '{:.1f}')} | {PAPER['table1'][arena]['p_max']} | "
@@ -491,6 +492,8 @@ def _section_table1(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict, di
         ax.axvline(ARENA_RATIO[MIRRORED], ls=":", color="0.5")
         lines += _mirrored_rows(res)
         status["t1_layout"] = _layout_status(t1.get("asymmetric"), res)
+    if notes:
+        lines += [""] + notes
     ax.set_xlabel("allocation ratio R = N_s / N (fixed)")
     ax.set_ylabel("P / P_max18 (median over seeds)")
     ax.set_title("Fig. 8, the N = 18 row")
@@ -521,6 +524,22 @@ def _section_table1(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict, di
         vals = " | ".join(f"{shown[a]['curve'][n]:.1f}" if n in shown[a]["curve"].index else "–" for a in sorted(shown))
         lines.append(f"| {n:g} | {n / N:.2f} | {vals} |")
     return lines + [""], status, t1
+
+
+def _partial_seeds(arena: str, runs: pd.DataFrame) -> list[str]:
+    """A line for the seeds of one arena that ran only some of its allocations (a neighbourhood
+    of the optimum run at more seeds): their R_opt is the best of those they ran."""
+    every = set(runs.n_store)
+    ran = runs.groupby("seed").n_store.agg(lambda s: tuple(sorted(set(s))))
+    partial = ran[ran.map(len) < len(every)]
+    lines = []
+    for allocations, seeds in partial.groupby(partial).groups.items():
+        lines.append(
+            f"In the {arena} arena, seeds {_seeds(pd.Series(seeds))} ran N_s = {allocations[0]:g}–"
+            f"{allocations[-1]:g} only (the optimum's neighbourhood, at more seeds): their R_opt and P_max18 are the "
+            "best of those allocations."
+        )
+    return lines
 
 
 def _mirrored_rows(res: dict) -> list[str]:
