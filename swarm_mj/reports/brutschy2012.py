@@ -535,9 +535,8 @@ def _partial_seeds(arena: str, runs: pd.DataFrame) -> list[str]:
     lines = []
     for allocations, seeds in partial.groupby(partial).groups.items():
         lines.append(
-            f"In the {arena} arena, seeds {_seeds(pd.Series(seeds))} ran N_s = {allocations[0]:g}–"
-            f"{allocations[-1]:g} only (the optimum's neighbourhood, at more seeds): their R_opt and P_max18 are the "
-            "best of those allocations."
+            f"In the {arena} arena, seeds {_seeds(seeds)} ran N_s = {_seeds(allocations)} only (the optimum's "
+            "neighbourhood, at more seeds): their R_opt and P_max18 are the best of those allocations."
         )
     return lines
 
