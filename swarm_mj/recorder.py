@@ -10,7 +10,10 @@
                                              global robot i
     world/robots/heading                     an arrow on each hull along the robot's heading
     world/robots/<robot>/senses/<sense>      readings, with --record-senses
-    world/trails                             every robot's last TRAIL_SAMPLES positions, per sample
+    world/trails                             per sample, each robot's step since the last sample
+                                             (a 2-point strip); the blueprint shows the last
+                                             TRAIL_SAMPLES samples of it, so each robot trails a
+                                             line through its last TRAIL_SAMPLES positions
     world/objects                            object positions per sample
     world/odometry                           where each robot's odometry puts it, per sample
                                              (labelled with the robot's name, static)
@@ -39,12 +42,11 @@ from swarm_mj.arena import WALL_RGB
 from swarm_mj.world import World
 
 TIMELINE = "sim_time"
+#: Positions in a robot's trail (the viewer's visible time range on ``world/trails``).
 TRAIL_SAMPLES = 30
 FLUSH_SAMPLES = 200
 #: Wall seconds between flushes to disk at the most (``--record-flush``).
 FLUSH_SECONDS = 10.0
-#: Samples per send of the trails (one strip per robot and sample): bounds the batch's memory.
-TRAIL_CHUNK = 20
 
 #: Colour of the odometry estimates and their error lines, RGB.
 ODOMETRY_RGB = np.array([230, 60, 160], dtype=np.uint8)
@@ -82,12 +84,23 @@ def _strips(points: np.ndarray) -> pa.Array:
     return pa.ListArray.from_arrays(pa.array(np.arange(0, k * L + 1, L, dtype=np.int32)), values, type=dtype)
 
 
-def blueprint(with_video: bool) -> rrb.Blueprint:
+def blueprint(with_video: bool, sample_period: float = 1.0) -> rrb.Blueprint:
+    """The viewer's layout: the arena in 3D (``world/trails`` shown over the last TRAIL_SAMPLES
+    samples, ``sample_period`` s apart, so its steps join into trails), metrics, events, video."""
+    trail = rrb.VisibleTimeRanges(
+        rrb.VisibleTimeRange(
+            TIMELINE,
+            # half a sample short of TRAIL_SAMPLES - 1 steps back: exactly TRAIL_SAMPLES - 1 steps
+            start=rrb.TimeRangeBoundary.cursor_relative(seconds=-(TRAIL_SAMPLES - 1.5) * sample_period),
+            end=rrb.TimeRangeBoundary.cursor_relative(),
+        )
+    )
+    arena = rrb.Spatial3DView(origin="world", name="arena", overrides={"/world/trails": trail})
     side = [rrb.TimeSeriesView(origin="metrics", name="metrics"), rrb.TextLogView(origin="events", name="events")]
     if with_video:
         side.append(rrb.Spatial2DView(origin="video", name="video"))
     return rrb.Blueprint(
-        rrb.Horizontal(rrb.Spatial3DView(origin="world", name="arena"), rrb.Vertical(*side), column_shares=[3, 2]),
+        rrb.Horizontal(arena, rrb.Vertical(*side), column_shares=[3, 2]),
         collapse_panels=True,
     )
 
@@ -116,7 +129,7 @@ class Recorder:
         self.senses = senses
         self.rec = rr.RecordingStream("swarm_mj", recording_id=f"seed-{world.seed}")
         self.rec.save(str(path))
-        self.rec.send_blueprint(blueprint(with_video))
+        self.rec.send_blueprint(blueprint(with_video, world.config.run.sample_period))
         self.names = [n for g in world.groups for n in g.names]
         self._t: list[float] = []
         self._poses: list[np.ndarray] = []
@@ -126,7 +139,7 @@ class Recorder:
         self._metrics: list[dict[str, float]] = []
         self._senses: list[dict[str, np.ndarray]] = []
         self._senses_t: list[float] = []
-        self._history: list[np.ndarray] = []  # (N, 2) positions of the last samples sent, for trails
+        self._last_xy: np.ndarray | None = None  # (N, 2) positions at the last sample sent, for trails
         self._last_state: np.ndarray | None = None  # (N,) states last sent
         self._layouts_sent = 0  # entries of world.layout_changes already logged
         self.events_sent = 0
@@ -187,7 +200,13 @@ class Recorder:
         rec.log("world/robots", rr.Cylinders3D(lengths=top - bottom, radii=radius, fill_mode="solid"), static=True)
         rec.log("world/robots/heading", rr.Arrows3D.from_fields(colors=[[20, 20, 20]]), static=True)
         # the robots' names on their odometry estimates (shown on hover: follow one robot's estimate)
-        rec.log("world/odometry", rr.Points3D.from_fields(labels=self.names, show_labels=False), static=True)
+        # (colours and radii here too: one value, every instance's, instead of N copies per sample)
+        rec.log(
+            "world/odometry",
+            rr.Points3D.from_fields(labels=self.names, show_labels=False, radii=0.02, colors=[ODOMETRY_RGB]),
+            static=True,
+        )
+        rec.log("world/odometry_error", rr.LineStrips3D.from_fields(colors=[ODOMETRY_RGB]), static=True)
         self._log_zones(0.0, lay)
 
     def _log_zones(self, t: float, layout) -> None:
@@ -261,21 +280,19 @@ class Recorder:
         idx = [rr.TimeColumn(TIMELINE, duration=times)]
         poses = np.stack(self._poses)  # (T, N, 3)
         states = np.stack(self._states)  # (T, N)
-        T = len(times)
-        H = len(self._history)
-        full = np.concatenate([np.asarray(self._history).reshape(H, len(self.names), 2), poses[:, :, :2]])
-        # per sample the last TRAIL_SAMPLES positions, the first repeated where fewer exist yet:
-        # equal lengths make one array of strips, which Rerun converts much faster than a ragged list
-        window = np.clip(H + np.arange(T)[:, None] + np.arange(1 - TRAIL_SAMPLES, 1)[None, :], 0, None)  # (T, L)
-        N = len(self.names)
-        for a in range(0, T, TRAIL_CHUNK):  # one strip per robot and sample, robots in order
-            w = window[a : a + TRAIL_CHUNK]
-            strips = np.concatenate([full[w].transpose(0, 2, 1, 3), np.full((len(w), N, TRAIL_SAMPLES, 1), 0.005)], 3)
-            rec.send_columns(
-                "world/trails",
-                indexes=[rr.TimeColumn(TIMELINE, duration=times[a : a + TRAIL_CHUNK])],
-                columns=rr.LineStrips3D.columns(strips=_strips(strips)).partition([N] * len(w)),
-            )
+        T, N = len(times), len(self.names)
+        # trails: per sample each robot's step from its position at the sample before (the first
+        # sample's a point); the blueprint's time range joins the last TRAIL_SAMPLES - 1 steps
+        xy = poses[:, :, :2]
+        prev = np.concatenate([(xy[:1] if self._last_xy is None else self._last_xy[None]), xy[:-1]])
+        steps = np.stack([prev, xy], axis=2)  # (T, N, 2, 2)
+        steps = np.concatenate([steps, np.full((T, N, 2, 1), 0.005)], axis=3)
+        rec.send_columns(
+            "world/trails",
+            indexes=idx,
+            columns=rr.LineStrips3D.columns(strips=_strips(steps)).partition([N] * T),
+        )
+        self._last_xy = xy[-1].copy()
         # every robot's hull at each sample; colours and labels at the samples where a state changes
         yaw = poses[:, :, 2].reshape(-1)
         centres = np.column_stack([poses[:, :, :2].reshape(-1, 2), np.tile(self._hull_mid, T)])
@@ -319,17 +336,13 @@ class Recorder:
         rec.send_columns(
             "world/odometry",
             indexes=idx,
-            columns=rr.Points3D.columns(
-                positions=odo3.reshape(-1, 3), radii=np.full(T * N, 0.02), colors=np.tile(ODOMETRY_RGB, (T * N, 1))
-            ).partition([N] * T),
+            columns=rr.Points3D.columns(positions=odo3.reshape(-1, 3)).partition([N] * T),
         )
         true3 = np.concatenate([poses[:, :, :2], np.full((T, N, 1), 0.01)], axis=2)
         rec.send_columns(
             "world/odometry_error",
             indexes=idx,
-            columns=rr.LineStrips3D.columns(
-                strips=_strips(np.stack([true3, odo3], axis=2)), colors=np.tile(ODOMETRY_RGB, (T * N, 1))
-            ).partition([N] * T),
+            columns=rr.LineStrips3D.columns(strips=_strips(np.stack([true3, odo3], axis=2))).partition([N] * T),
         )
         for key in sorted({k for m in self._metrics for k in m}):
             vals = np.array([m.get(key, np.nan) for m in self._metrics], dtype=float)
@@ -347,7 +360,6 @@ class Recorder:
                         indexes=s_idx,
                         columns=rr.Scalars.columns(scalars=vals.reshape(-1)).partition([vals.shape[1]] * S),
                     )
-        self._history = list(full[-TRAIL_SAMPLES:])
         self._t, self._poses, self._states, self._objects, self._metrics = [], [], [], [], []
         self._odometry = []
         self._senses, self._senses_t = [], []

@@ -109,14 +109,17 @@ def test_recording_holds_the_trajectories(recorded):
         np.testing.assert_allclose(xyz[:, i, :2], mine[["x", "y"]].to_numpy(), atol=1e-5)
         yaw = 2 * np.arctan2(q[:, i, 2], q[:, i, 3])
         np.testing.assert_allclose(np.angle(np.exp(1j * (yaw - mine.yaw.to_numpy()))), 0, atol=1e-5)
-    # trails: one strip per robot and sample, in robot order, ending at the robot's position
+    # trails: per sample one 2-point strip per robot, in robot order, from its position at the
+    # sample before to its position now (the first sample's a point); the viewer joins them
     trails = store.reader("sim_time", contents="/world/trails").to_pandas()
     col = "/world/trails:LineStrips3D:strips"
-    last = trails[trails[col].notna()].iloc[-1]
-    ends = np.array([np.stack(strip)[-1, :2] for strip in last[col]])
+    sent = trails[trails[col].notna()]
+    steps = np.stack([np.stack([np.stack(s) for s in row]) for row in sent[col]])  # (T, N, 2, 3)
+    np.testing.assert_allclose(sent.sim_time.dt.total_seconds(), times, atol=1e-6)
+    np.testing.assert_allclose(steps[:, :, 1, :2], xyz[:, :, :2], atol=1e-5)
+    np.testing.assert_allclose(steps[1:, :, 0, :2], xyz[:-1, :, :2], atol=1e-5)
+    np.testing.assert_allclose(steps[0, :, 0, :2], xyz[0, :, :2], atol=1e-5)
     final = traj[traj.t == traj.t.max()].set_index("robot").loc[robots]
-    assert len(ends) == len(robots)
-    np.testing.assert_allclose(ends, final[["x", "y"]].to_numpy(), atol=1e-5)
     # colours and labels (sent with the first sample and where a state changes) name each robot's state
     labelled = df[df["/world/robots:Cylinders3D:labels"].notna()]
     assert labelled.sim_time.iloc[0].total_seconds() == 0.0
@@ -130,6 +133,31 @@ def test_recording_holds_the_trajectories(recorded):
     heads = store.reader("sim_time", contents="/world/robots/heading").to_pandas()
     vec = np.stack(heads["/world/robots/heading:Arrows3D:vectors"].dropna().iloc[-1])
     np.testing.assert_allclose(np.arctan2(vec[:, 1], vec[:, 0]), final.yaw.to_numpy(), atol=1e-5)
+
+
+def test_recording_blueprint_joins_the_last_trail_samples(recorded):
+    """The file's blueprint shows ``world/trails`` over a time range reaching TRAIL_SAMPLES - 1
+    sample periods back (half a period short), so its steps join into a trail through the last
+    TRAIL_SAMPLES positions; the rest of the arena stays at the cursor."""
+    import rerun.blueprint as rrb
+    import rerun.chunk as rc
+
+    from swarm_mj.config import load_config
+    from swarm_mj.recorder import TRAIL_SAMPLES, blueprint
+
+    reader = rc.RrdReader(recorded / "recording.rrd")
+    (store,) = reader.blueprints()
+    columns = [str(c) for c in reader.stream(store=store).collect().schema()]
+    assert any("overrides/world/trails" in c and "VisibleTimeRanges:ranges" in c for c in columns)
+    period = load_config(EXAMPLE).run.sample_period
+    (arena,) = [v for v in blueprint(True, period).root_container.contents if isinstance(v, rrb.Spatial3DView)]
+    assert list(arena.visualizer_overrides) == ["/world/trails"]
+    (window,) = arena.visualizer_overrides["/world/trails"].ranges.as_arrow_array().to_pylist()
+    assert window["timeline"] == "sim_time" and window["range"]["end"] == 0
+    back = -window["range"]["start"] / 1e9
+    samples = np.arange(0, 100) * period  # the samples of a run, the cursor at the last
+    shown = samples[samples >= samples[-1] - back]
+    assert len(shown) == TRAIL_SAMPLES - 1  # steps: TRAIL_SAMPLES positions
 
 
 def test_recording_shows_where_odometry_puts_each_robot(recorded):
@@ -162,6 +190,11 @@ def test_recording_shows_where_odometry_puts_each_robot(recorded):
     # each estimate carries its robot's name: one robot's can be followed in the viewer
     static = store.reader(None, contents="/world/odometry").to_pandas()
     assert list(static["/world/odometry:Points3D:labels"].dropna().iloc[0]) == robots
+    # in the estimates' colour (RGBA packed in a u32), one value for every instance (the viewer repeats it)
+    rgba = (230 << 24) | (60 << 16) | (160 << 8) | 255
+    for path, arch in (("/world/odometry", "Points3D"), ("/world/odometry_error", "LineStrips3D")):
+        fixed = store.reader(None, contents=path).to_pandas()
+        assert list(fixed[f"{path}:{arch}:colors"].dropna().iloc[0]) == [rgba]
 
 
 def _read_video(path: Path) -> tuple[list[np.ndarray], dict]:
