@@ -84,7 +84,7 @@ def _strips(points: np.ndarray) -> pa.Array:
     return pa.ListArray.from_arrays(pa.array(np.arange(0, k * L + 1, L, dtype=np.int32)), values, type=dtype)
 
 
-def blueprint(with_video: bool, sample_period: float = 1.0) -> rrb.Blueprint:
+def blueprint(with_video: bool, sample_period: float) -> rrb.Blueprint:
     """The viewer's layout: the arena in 3D (``world/trails`` shown over the last TRAIL_SAMPLES
     samples, ``sample_period`` s apart, so its steps join into trails), metrics, events, video."""
     trail = rrb.VisibleTimeRanges(
