@@ -26,6 +26,7 @@ from swarm_mj.controllers.task_partition import (
 from swarm_mj.config import load_config, validate
 from swarm_mj.control import GRIP_NONE, Blobs, Command, Observation
 from swarm_mj.robots import robot_type
+from swarm_mj.scenarios.partition_foraging import PartitionForaging
 from swarm_mj.world import World
 
 BASE = ROOT / "runs" / "pini2013" / "base.toml"
@@ -500,6 +501,26 @@ def test_an_object_released_in_the_nest_is_counted_once_and_removed():
     world.advance()
     assert sc.delivered == 1 and sc.metrics(world)["objects_on_floor"] == 1
     assert world.object_positions()[obj, 1] == pytest.approx(2.0, abs=0.03)
+
+
+def test_a_robot_in_the_nest_releasing_an_object_just_outside_it_delivers_with_object_or_robot():
+    """A robot on the patch (its centre 0.1 m inside the nest's edge at y = 0.45 m) facing out
+    holds an object 0.13 m ahead, outside the nest: "object" leaves it on the floor, where the
+    robot would see and take it again; "object_or_robot" delivers it (Sect. 4.1: "a robot
+    releases an object within the nest")."""
+    for mode, delivered in (("object", 0), ("object_or_robot", 1)):
+        world = _pini_world(**{"scenario.nest_release": f'"{mode}"'})
+        sc = world.scenario
+        obj = int(sc.stock[0])
+        _grip_object(world, obj, (3.35, 0.35, np.pi / 2))
+        assert world.object_positions()[obj, 1] > 0.45  # outside the patch
+        g = world.groups[0]
+        world.actuate(g, Command(left=np.zeros(1), right=np.zeros(1), release=np.array([True])))
+        world.advance()
+        assert sc.delivered == delivered, mode
+        assert sc.metrics(world)["objects_on_floor"] == 1 - delivered
+    with pytest.raises(ValueError, match="nest_release = 'robot': allowed object, object_or_robot"):
+        PartitionForaging.check_params({"nest_release": "robot"})
 
 
 def test_the_source_refills_a_position_its_object_left():

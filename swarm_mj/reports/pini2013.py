@@ -122,6 +122,15 @@ READINGS = {
         "setting beside drift_sigma (not a controller param), the same for every algorithm: fixed 1.0, 1.5 and 2.0 "
         "ran with it too (not fixed 0.5: with today's drift it delivers at most 0.4 of fixed 1.0)",
     ),
+    "pini2013_reading_nest_release": (
+        "release by the robot in the nest",
+        "reading_nest_release.toml",
+        'scenario nest_release = "object_or_robot"',
+        "a release delivers when the object's or the releasing robot's centre is in the nest (Sect. 4.1: 'a robot "
+        "releases an object within the nest'), instead of the object's alone: a robot on the patch facing out that "
+        "took an object lying just outside it otherwise releases it at once, sees it and takes it again (a 0 m trip "
+        "for its cost table); the world's rule, so fixed 0.5, 1.0 and 2.0 ran with it too",
+    ),
     "pini2013_reading_first_measured": (
         "the first measured cost replaces the draw",
         "reading_first_measured.toml",
@@ -1136,6 +1145,10 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
         "tested in 'Readings tested'.",
         "- **Spare objects**: the source refills from a stock of 40 objects kept off the arena; delivered objects "
         "return to it.",
+        "- **Delivery**: a released object is delivered when its centre lies in the nest patch (Sect. 4.1: 'a robot "
+        "releases an object within the nest'); when the releasing robot's centre may be there instead "
+        '(`nest_release = "object_or_robot"`, found by a review: a robot on the patch facing out took an object '
+        "lying just outside it and released it again at once) is tested in 'Readings tested'.",
         "",
     ]
     out = study / "REPORT.md"

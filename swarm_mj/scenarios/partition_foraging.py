@@ -3,7 +3,8 @@
 Physical objects (the foot-bot object). The source (``source``, five positions: one centre,
 four at 0.17 m) refills a position when its object has left it and the position is clear of
 robots; an object released anywhere stays there and anyone can take it; an object released in
-the nest (``nest_zone``) is delivered: counted and removed. Removed objects and the spare ones
+the nest (``nest_zone``: its centre there, or with ``nest_release = "object_or_robot"`` its or the
+releasing robot's) is delivered: counted and removed. Removed objects and the spare ones
 (the arena's source named ``spares``, moved off the arena at the start) are the stock the
 source refills from. At ``camera_change = [t, range]`` every robot's camera range becomes
 ``range`` m (the exploration study, Sect. 5.4). Grips never take an object out of another
@@ -55,14 +56,29 @@ class PartitionForaging(Scenario):
         source: name of the arena's source whose positions refill.
         spares: name of the source whose objects form the stock ("" for none).
         nest_zone: the zone where a released object is delivered.
+        nest_release: which release in the nest delivers: "object" (the object's centre is in
+            ``nest_zone``) or "object_or_robot" (the object's or the releasing robot's centre is:
+            Sect. 4.1's "a robot releases an object within the nest"; a robot on the patch that
+            took an object lying just outside it, facing out, otherwise drops it there, sees it
+            and takes it again).
         camera_change: [t s, range m]: the cameras' range changes at t; [] for never.
     """
 
-    PARAMS: dict[str, Any] = {"source": "source", "spares": "spares", "nest_zone": "nest", "camera_change": []}
+    PARAMS: dict[str, Any] = {
+        "source": "source",
+        "spares": "spares",
+        "nest_zone": "nest",
+        "nest_release": "object",
+        "camera_change": [],
+    }
+    NEST_RELEASE = ("object", "object_or_robot")
 
     @classmethod
     def check_params(cls, params: dict[str, Any]) -> dict[str, Any]:
         full = super().check_params(params)
+        if full["nest_release"] not in cls.NEST_RELEASE:
+            allowed = ", ".join(cls.NEST_RELEASE)
+            raise ValueError(f"scenario nest_release = {full['nest_release']!r}: allowed {allowed}")
         change = full["camera_change"]
         if change and not (isinstance(change, list | tuple) and len(change) == 2 and change[0] >= 0 and change[1] > 0):
             raise ValueError(f"scenario camera_change = {change!r}: [time >= 0 s, range > 0 m], or [] for none")
@@ -169,12 +185,14 @@ class PartitionForaging(Scenario):
         robots = group.robots[rows]
         held = world.grippers.held[robots].copy()
         super().release(world, group, rows)
-        positions = world.object_positions()
         nest = world.layout.zone(self.params["nest_zone"])
-        for r, o in zip(robots, held, strict=True):
+        inside = nest.contains(world.object_positions()[np.maximum(held, 0), :2])
+        if self.params["nest_release"] == "object_or_robot":
+            inside |= nest.contains(world.group_poses(group)[rows, :2])
+        for r, o, delivered in zip(robots, held, inside, strict=True):
             if o < 0:
                 continue
-            if nest.contains(positions[o, :2][None])[0]:
+            if delivered:
                 self.delivered += 1
                 self.delivery_times.append(world.time)
                 self.transfers.append(int(self.grips[o]) - 1)
