@@ -836,7 +836,10 @@ def _section_differences(t: pd.DataFrame, s: pd.DataFrame, tested: list[str], lo
         "Eq. 3 from near-zero random costs leaves an entry a quarter of its cost after one update, so a greedy "
         "robot tries every entry several times before its estimates hold; and a trip that reaches the nest updates "
         "the entry of the distance it travelled, so the entry of a long L is updated only by trips that start at "
-        "least L from the nest. A robot with one fixed L keeps no table and is immune to all of it.",
+        "least L from the nest, while the entry of L_1 takes the last leg of every trip that reaches the nest "
+        "within 1.5 Delta of its grip, whatever L was chosen, with the crowding at the nest in its Theta_n (scaled "
+        "by D^ / L_1 in Eq. 4), so the shortest length looks dearer than a robot carrying it would find it (a "
+        "review's instrumented run, 2026-12-22). A robot with one fixed L keeps no table and is immune to all of it.",
         "",
         "Readings tested (section 'Readings tested'), each against today's in the conditions of Fig. 7's runs:",
         "",
