@@ -2116,12 +2116,24 @@ def _section_fidelity(t: pd.DataFrame) -> tuple[list[str], dict]:
         a, b = (sub[sub.fidelity == f] for f in ("full", "fast"))
         mw = ", ".join(
             f"{label} {mannwhitneyu(a[c], b[c], alternative='two-sided').pvalue:.2g}"
-            for c, label in (("objects_collected", "P"), ("mae", "MAE"), ("switches_total", "S_tot"))
+            for c, label in (
+                ("objects_collected", "P"),
+                ("allocation_ratio_final", "final R"),
+                ("mae", "MAE"),
+                ("switches_total", "S_tot"),
+            )
         )
+        step = 1 / sub.N.iloc[0]  # R counts storers: it moves in steps of 1/N
+        apart = round(dr / step)
         lines += [
             "",
-            f"Median P differs by {dp:.1%}, median final R by {dr:.3f}; full against fast, Mann–Whitney p "
-            f"(two-sided): {mw}.",
+            f"Median P differs by {dp:.1%}, median final R by {dr:.3f}"
+            + (
+                f" ({apart} storer{'s' if apart > 1 else ''} of {sub.N.iloc[0]:.0f}; R moves in steps of {step:.3f})"
+                if apart
+                else ""
+            )
+            + f"; full against fast, Mann–Whitney p (two-sided): {mw}.",
             "",
         ]
         status["fidelity"] = (
