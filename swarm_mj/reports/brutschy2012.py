@@ -29,7 +29,7 @@ from swarm_mj import plots
 from swarm_mj.config import read_toml, set_dotted, validate
 from swarm_mj.registry import CONTROLLERS
 from swarm_mj.scenarios.harvest_store import mean_absolute_error
-from swarm_mj.sweep import load_results
+from swarm_mj.sweep import load_results, load_sweep
 
 plt = plots.plt
 
@@ -2218,8 +2218,47 @@ def _made(study: Path, t: pd.DataFrame) -> list[str]:
             + "; ".join(f"{s} ({f}, N = {n}) {w:.0f} s" for (s, f, n), w in wall.items())
             + ".",
             "",
+            *_full_designs(study, t, files),
         ]
     return lines
+
+
+#: single-threaded workers of the cluster the full designs' times are given for
+CLUSTER_WORKERS = 100
+
+
+def _full_designs(study: Path, t: pd.DataFrame, files: dict) -> list[str]:
+    """How long each sweep file's full design (the paper's) takes: its runs times the median wall time of
+    the runs of it in the tables (one worker), here with two workers and on a cluster."""
+
+    def on_cluster(hours: float) -> str:
+        minutes = 60 * hours / CLUSTER_WORKERS
+        return f"{minutes:.0f} min" if minutes >= 1 else "under a minute"
+
+    parts, total = [], 0.0
+    for name, (file, _) in sorted(files.items()):
+        sub = t[t.sweep == name]
+        if sub.empty:
+            continue
+        n = len(load_sweep(study / file).runs)
+        hours = n * sub.wall_seconds.median() / 3600
+        total += hours
+        parts.append(
+            f"`{file}` {n} runs, {hours:.1f} h of one worker ({hours / 2:.1f} h here with two, "
+            f"{on_cluster(hours)} on {CLUSTER_WORKERS})"
+        )
+    if not parts:
+        return []
+    return [
+        "The full designs (every sweep file as it stands, the paper's seeds and grids), each at the median wall "
+        "time of its runs above (sizes of N mixed, so a rough figure): "
+        + "; ".join(parts)
+        + f"; in all {total:.0f} h of one worker ({total / 2 / 24:.1f} days here, {on_cluster(total)} on "
+        f"{CLUSTER_WORKERS}). On a Dask cluster (`swarm-mj sweep FILE --out OUT --scheduler tcp://HOST:8786`) "
+        f"the runs are independent, so {CLUSTER_WORKERS} single-threaded workers take at best "
+        f"1/{CLUSTER_WORKERS} of one worker's time.",
+        "",
+    ]
 
 
 def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
