@@ -2123,16 +2123,13 @@ def _section_fidelity(t: pd.DataFrame) -> tuple[list[str], dict]:
                 ("switches_total", "S_tot"),
             )
         )
-        step = 1 / sub.N.iloc[0]  # R counts storers: it moves in steps of 1/N
+        n = int(sub.N.iloc[0])
+        step = 1 / n  # R counts storers: it moves in steps of 1/N
         apart = round(dr / step)
         lines += [
             "",
             f"Median P differs by {dp:.1%}, median final R by {dr:.3f}"
-            + (
-                f" ({apart} storer{'s' if apart > 1 else ''} of {sub.N.iloc[0]:.0f}; R moves in steps of {step:.3f})"
-                if apart
-                else ""
-            )
+            + (f" ({apart} storer{'s' if apart > 1 else ''} of {n}; R moves in steps of {step:.3f})" if apart else "")
             + f"; full against fast, Mann–Whitney p (two-sided): {mw}.",
             "",
         ]
