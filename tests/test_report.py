@@ -114,3 +114,35 @@ def test_pini_report_from_small_sweeps(tmp_path):
     assert (study / "REPORT.md").read_text() == text
     assert (figures / "pini2013_fig10.png").stat().st_size > 1000
     assert (figures / "pini2013_fig13.png").stat().st_size > 1000
+
+
+def test_pini_report_pairs_cost_based_with_the_best_fixed_length():
+    """'Where we differ' reads each condition's cost-based runs beside its best fixed L's (by the
+    median delivered), and a lost robot's random walk as a share of N times the run's length."""
+    import pandas as pd
+
+    from swarm_mj.reports.pini2013 import _cost_and_best_fixed, _walk_share
+
+    row = {"sweep": "s", "N": 2, "sigma": 0.0134, "arena": "a", "D": 4.0, "duration_h": 1.0, "fidelity": "fast"}
+    runs = pd.DataFrame(
+        [
+            {**row, "algorithm": "fixed", "case": "fixed 0.5", "objects_delivered": 10, "random_walk_time": 720.0},
+            {**row, "algorithm": "fixed", "case": "fixed 1.0", "objects_delivered": 30, "random_walk_time": 1440.0},
+            {**row, "algorithm": "fixed", "case": "fixed 1.0", "objects_delivered": 20, "random_walk_time": 2160.0},
+            {
+                **row,
+                "algorithm": "cost_based",
+                "case": "cost-based",
+                "objects_delivered": 5,
+                "random_walk_time": 3600.0,
+            },
+            {**row, "N": 4, "algorithm": "fixed", "case": "fixed 0.5", "objects_delivered": 9, "random_walk_time": 0.0},
+        ]
+    )
+    keys = ["sweep", "N", "sigma", "arena", "D", "duration_h", "fidelity"]
+    pairs = _cost_and_best_fixed(runs[runs.algorithm == "cost_based"], runs[runs.algorithm == "fixed"], keys)
+    assert len(pairs) == 1  # N = 4 has no cost-based runs
+    cost, best = pairs[0]
+    assert list(best.case.unique()) == ["fixed 1.0"] and len(best) == 2  # median 25 beats 10
+    assert _walk_share(cost) == pytest.approx(3600.0 / (2 * 3600.0))
+    assert _walk_share(best) == pytest.approx(1800.0 / (2 * 3600.0))  # the median of 1440 and 2160

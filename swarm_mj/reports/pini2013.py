@@ -794,12 +794,9 @@ def _section_differences(t: pd.DataFrame, s: pd.DataFrame, tested: list[str], lo
     if cost.empty or fixed.empty:
         return lines + ["(needs cost-based and fixed runs)", ""]
     keys = ["sweep", "N", "sigma", "arena", "D", "duration_h", "fidelity"]
-    lost_cb = cost.groupby(keys).times_lost.median()
-    best = fixed.groupby(keys + ["case"]).objects_delivered.median().groupby(level=keys).idxmax()
-    lost_best = pd.Series({k: fixed[(fixed[keys] == pd.Series(k, index=keys)).all(axis=1) & (fixed.case == v[-1])]
-                           .times_lost.median() for k, v in best.items()})  # fmt: skip
-    both = lost_cb.index.intersection(lost_best.index)
-    ratio = (lost_cb[both] / lost_best[both]).to_numpy(float)
+    pairs = _cost_and_best_fixed(cost, fixed, keys)
+    ratio = np.array([c.times_lost.median() / f.times_lost.median() for c, f in pairs], float)
+    walk_cb, walk_best = (np.array([_walk_share(runs[i]) for runs in pairs]) for i in (0, 1))
     sel = s[(s.algorithm == "cost_based") & (s.quarter == 4)]
     total = sel["count"].sum()
     beyond = sel[np.isfinite(sel.L_sel) & (sel.L_sel >= sel.D.fillna(4.0))]["count"].sum()
@@ -818,6 +815,19 @@ def _section_differences(t: pd.DataFrame, s: pd.DataFrame, tested: list[str], lo
             f"{np.nanmin(ratio):.2f}-{np.nanmax(ratio):.2f} (median {np.nanmedian(ratio):.2f}; {len(ratio)} cases)."
             if np.any(np.isfinite(ratio))
             else "none lost in these runs."
+        ),
+        "- So they spend more of their time on the random walk of a lost robot (random_walk_time over N times the "
+        "run's length, median per condition): "
+        + (
+            f"cost-based {np.median(walk_cb):.2f} (conditions {np.min(walk_cb):.2f}-{np.max(walk_cb):.2f}), the best "
+            f"fixed L {np.median(walk_best):.2f} ({np.min(walk_best):.2f}-{np.max(walk_best):.2f}), over "
+            f"{len(walk_cb)} conditions. An instrumented run (2026-12-24: N = 20, sigma_bar, 2 h, every subtask's "
+            "Eq. 4 terms logged) shows where: a cost-based robot that takes a dropped object mid-way and carries it "
+            "a short L returns to a spot no robot upstream keeps supplied, searches there in vain and gets lost, "
+            "where in a swarm of one fixed L the robot upstream drops its objects at that spot; so in a mixed "
+            "swarm a short L costs more than it would if every robot chose it."
+            if len(walk_cb)
+            else "no condition with both."
         ),
         f"- In the last quarter {share_np:.0%} of their choices are L_np and {beyond / total if total else 0:.1%} "
         "are lengths at or beyond D (a trip with one always reaches the nest first and updates a shorter L_i, so "
@@ -851,6 +861,25 @@ def _section_differences(t: pd.DataFrame, s: pd.DataFrame, tested: list[str], lo
         lines += ["Untested readings that may matter (each needs its sweep run: section 'Readings tested'):", ""]
         lines += untested + [""]
     return lines
+
+
+def _cost_and_best_fixed(cost: pd.DataFrame, fixed: pd.DataFrame, keys: list[str]) -> list[tuple]:
+    """Per condition (``keys``) with both: (its cost-based runs, the runs of its best fixed L by the
+    median objects delivered)."""
+    best = fixed.groupby(keys + ["case"]).objects_delivered.median().groupby(level=keys).idxmax()
+    pairs = []
+    for k, v in best.items():
+        at = pd.Series(k, index=keys)
+        c = cost[(cost[keys] == at).all(axis=1)]
+        if len(c):
+            pairs.append((c, fixed[(fixed[keys] == at).all(axis=1) & (fixed.case == v[-1])]))
+    return pairs
+
+
+def _walk_share(runs: pd.DataFrame) -> float:
+    """The median share of robot time in the random walk of a lost robot: random_walk_time over
+    N times the run's length."""
+    return float((runs.random_walk_time / (runs.N * runs.duration_h * 3600.0)).median())
 
 
 def _fidelity_lines(t: pd.DataFrame) -> list[str]:
