@@ -350,20 +350,29 @@ def test_compiled_noise_draws_the_numbers_numpy_draws():
 
 
 def test_compiled_poses_wrap_as_numpy_does():
-    """The fast level's yaw and the odometry estimates, compiled, equal numpy's formulas bit for bit."""
+    """The fast level's yaw and the odometry estimates, compiled, equal numpy's formulas to the last
+    bits: the compiled code calls the C library's atan2, sin and cos, where numpy may use vector
+    code of its own (on an AVX-512 CPU it rounds some values one bit apart), so the angles are
+    compared within a few ulp, and the copied coordinates exactly."""
     from swarm_mj import odometry
     from swarm_mj.fidelity import LEVELS
+
+    ulps = 4 * np.finfo(float).eps  # the seeds' values are far from +-pi, where a wrap could flip
 
     rng = np.random.default_rng(1)
     qpos = rng.uniform(-50.0, 50.0, 300)
     adr = np.arange(0, 300, 3)
     expected = qpos[adr[:, None] + np.arange(3)]
     expected[:, 2] = np.angle(np.exp(1j * expected[:, 2]))
-    assert np.array_equal(LEVELS["fast"].read_poses(qpos, adr), expected)
+    got = LEVELS["fast"].read_poses(qpos, adr)
+    assert np.array_equal(got[:, :2], expected[:, :2])
+    np.testing.assert_allclose(got[:, 2], expected[:, 2], rtol=0, atol=ulps * np.pi)
     o, e = rng.uniform(-5, 5, (50, 3)), rng.uniform(-5, 5, (50, 3))
     c, s = np.cos(o[:, 2]), np.sin(o[:, 2])
     yaw = o[:, 2] + e[:, 2]
     want = np.column_stack(
         [o[:, 0] + c * e[:, 0] - s * e[:, 1], o[:, 1] + s * e[:, 0] + c * e[:, 1], np.arctan2(np.sin(yaw), np.cos(yaw))]
     )
-    assert np.array_equal(odometry.in_world(o, e), want)
+    world = odometry.in_world(o, e)
+    np.testing.assert_allclose(world[:, :2], want[:, :2], rtol=0, atol=ulps * 20)  # |x|, |y| <= 5 + 5 sqrt(2)
+    np.testing.assert_allclose(world[:, 2], want[:, 2], rtol=0, atol=ulps * np.pi)
