@@ -108,6 +108,21 @@ def commit() -> str:
     return head + ("+changes" if dirty else "")
 
 
+#: numpy's vector extensions, oldest first: the newest the CPU has is the one numpy's maths dispatch to
+#: (two CPUs that report the same model name can differ here, and so in speed and in the last bit)
+SIMD_LEVELS = ("SSE42", "AVX2", "AVX512F", "AVX512_SKX", "AVX512_ICL", "AVX512_SPR")
+
+
+def simd() -> str:
+    """The newest of ``SIMD_LEVELS`` that numpy finds on this CPU ("unknown" if numpy does not say)."""
+    try:
+        from numpy._core._multiarray_umath import __cpu_features__ as features
+    except ImportError:
+        return "unknown"
+    found = [level for level in SIMD_LEVELS if features.get(level)]
+    return found[-1] if found else "none"
+
+
 def machine() -> dict:
     cpu = platform.processor() or ""
     try:
@@ -120,6 +135,7 @@ def machine() -> dict:
     return {
         "cpu": cpu,
         "cores": os.cpu_count(),
+        "simd": simd(),
         "python": platform.python_version(),
         "system": platform.system(),
         "commit": commit(),

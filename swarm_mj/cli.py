@@ -310,7 +310,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
         print(f"swarm-mj bench: {exc}", file=sys.stderr)
         return EXIT_USAGE
     info = machine()
-    print(f"machine: {info['cpu']}, {info['cores']} cores, Python {info['python']}; commit {info['commit']}")
+    print(
+        f"machine: {info['cpu']}, {info['cores']} cores, numpy's SIMD {info['simd']}, Python {info['python']}; "
+        f"commit {info['commit']}"
+    )
     print(HEADER)
     try:
         results = run_bench(args.cases, args.quick, tuple(args.fidelity or LEVELS), plugins=args.plugins)

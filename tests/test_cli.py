@@ -369,6 +369,14 @@ def test_bench_writes_json(tmp_path):
     r = results[0]
     for key in ("case", "fidelity", "robots", "real_time_factor", "us_per_step", "share", "machine"):
         assert key in r
+    # the machine names numpy's vector level: CPUs of one model name can differ there (speed, last bits)
+    from numpy._core._multiarray_umath import __cpu_features__
+
+    from swarm_mj.bench import SIMD_LEVELS
+
+    level = r["machine"]["simd"]
+    assert level in SIMD_LEVELS and __cpu_features__[level]
+    assert not any(__cpu_features__.get(newer) for newer in SIMD_LEVELS[SIMD_LEVELS.index(level) + 1 :])
     assert set(r["share"]) >= {"physics", "sensors", "controllers", "scenario", "checks", "recording"}
     # the timed phases cover the loop: what no phase accounts for is a small remainder
     timed = {k: v for k, v in r["share"].items() if k != "other"}
