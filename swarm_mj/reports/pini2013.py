@@ -923,12 +923,13 @@ def _section_readings(t: pd.DataFrame) -> tuple[list[str], list[str]]:
     present = [k for k in READINGS if (t.sweep == k).any()]
     if not present:
         return lines + [_not_run(f) for _, f, _, _ in READINGS.values()] + [""], []
+    basic = basic[basic.seed.isin(set(t[t.sweep.isin(present)].seed))]  # today's at the readings' seeds only
     own_fixed = [k for k in present if (t[t.sweep == k].algorithm == "fixed").any()]
     lines += [
         "Readings of 'Where we differ' (and of 'Readings where the paper is silent'), each switched by a setting "
         "whose default is today's, one at a time (the last: several together), each run in the conditions and "
-        "seeds of `fig7.toml`'s reduced runs (whose cost-based rows are today's reading and whose fixed rows give "
-        "today's best fixed L):",
+        "seeds of `fig7.toml`'s reduced runs (whose cost-based rows at the same seeds are today's reading and whose "
+        "fixed rows give today's best fixed L):",
         "",
     ]
     for key in READINGS:
