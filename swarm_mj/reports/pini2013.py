@@ -262,8 +262,9 @@ def _runs_note(t: pd.DataFrame) -> str:
     """What the rows are: conditions, seeds, duration, fidelity."""
     seeds = t.groupby(["case", "N", "sigma", "arena", "D", "fidelity", "duration_h"]).seed.nunique()
     hours = sorted(t.duration_h.unique())
+    count = f"{seeds.min()}" if seeds.min() == seeds.max() else f"{seeds.min()}-{seeds.max()}"
     return (
-        f"{len(t)} runs: {len(seeds)} conditions x {seeds.min()}-{seeds.max()} seeds, "
+        f"{len(t)} runs: {len(seeds)} conditions x {count} seeds, "
         f"{'/'.join(f'{h:g}' for h in hours)} simulated h each, {'/'.join(sorted(t.fidelity.unique()))} fidelity"
     )
 
