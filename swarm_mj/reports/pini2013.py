@@ -865,15 +865,13 @@ def _section_differences(t: pd.DataFrame, s: pd.DataFrame, tested: list[str], lo
 
 
 def _cost_and_best_fixed(cost: pd.DataFrame, fixed: pd.DataFrame, keys: list[str]) -> list[tuple]:
-    """Per condition (``keys``) with both: (its cost-based runs, the runs of its best fixed L by the
-    median objects delivered)."""
-    best = fixed.groupby(keys + ["case"]).objects_delivered.median().groupby(level=keys).idxmax()
+    """Per condition (``keys``) with both: (its cost-based runs, the runs of its best fixed L,
+    ``_best_fixed``)."""
     pairs = []
-    for k, v in best.items():
-        at = pd.Series(k, index=keys)
-        c = cost[(cost[keys] == at).all(axis=1)]
+    for k, rows in fixed.groupby(keys):
+        c = cost[(cost[keys] == pd.Series(k, index=keys)).all(axis=1)]
         if len(c):
-            pairs.append((c, fixed[(fixed[keys] == at).all(axis=1) & (fixed.case == v[-1])]))
+            pairs.append((c, _best_fixed(rows)[1]))
     return pairs
 
 
