@@ -27,6 +27,8 @@ plt = plots.plt
 
 SIGMA_BAR = 0.0134
 #: the algorithms in the order the figures show them
+#: The paper's run length of a section's runs, simulated h (Sect. 5.4: 40 h, the change at 20 h).
+PAPER_HOURS = {"fig13": 40.0}
 ALGORITHMS = ["fixed", "never_partition", "random_init", "cost_based"]
 RUN_COLUMNS = [
     "sweep",
@@ -599,19 +601,27 @@ def _section_exploration(t: pd.DataFrame, s: pd.DataFrame, figures: Path) -> tup
     if sub.empty:
         return lines + [_not_run("fig13.toml"), ""], status
     sub = sub.assign(case=[c for c in sub.case])
+    hours = sorted(sub.duration_h.unique())
+    longest = hours[-1]
+    judged = f"the checks and figures below use the {longest:g}-h runs" + (
+        f" (the paper's {PAPER_HOURS['fig13']:g} h)" if longest == PAPER_HOURS["fig13"] else ""
+    )
+    if len(hours) > 1:
+        judged += ", the shorter runs are shown beside them"
     lines += [
-        f"`fig13.toml`: {_runs_note(sub)}; the camera range grows from 0.5 to 1.2 m at half time. "
+        f"`fig13.toml`: {_runs_note(sub)}; the camera range grows from 0.5 to 1.2 m at half time; {judged}. "
         "Median objects delivered in each half:",
         "",
-        "| N | case | first half | second half |",
-        "|---|---|---|---|",
+        "| hours | N | case | first half | second half | runs |",
+        "|---|---|---|---|---|---|",
     ]
-    for (n, case), g in sub.groupby(["N", "case"]):
+    for (h, n, case), g in sub.groupby(["duration_h", "N", "case"]):
         lines.append(
-            f"| {n} | {case} | {g.objects_delivered_first_half.median():.0f} | "
-            f"{g.objects_delivered_second_half.median():.0f} |"
+            f"| {h:g} | {n} | {case} | {g.objects_delivered_first_half.median():.0f} | "
+            f"{g.objects_delivered_second_half.median():.0f} | {len(g)} |"
         )
     lines.append("")
+    sub = sub[sub.duration_h == longest]
     first = sub.groupby(["N", "case"]).objects_delivered_first_half.median()
     second = sub.groupby(["N", "case"]).objects_delivered_second_half.median()
     checks = []
@@ -641,7 +651,7 @@ def _section_exploration(t: pd.DataFrame, s: pd.DataFrame, figures: Path) -> tup
                     and bool(f["cost-based eps 0.6"] < f["cost-based eps 0.3"]),
                 )
             )
-    detail = "; ".join(f"{what}: {'yes' if ok else 'no'}" for what, ok in checks)
+    detail = f"{longest:g}-h runs: " + "; ".join(f"{what}: {'yes' if ok else 'no'}" for what, ok in checks)
     status["fig13"] = _verdict(sum(ok for _, ok in checks), len(checks), detail)
     lines += [f"{PAPER['fig13']}: {status['fig13']}.", ""]
     ns = sorted(sub.N.unique())
@@ -653,7 +663,7 @@ def _section_exploration(t: pd.DataFrame, s: pd.DataFrame, figures: Path) -> tup
             _boxes(axes[i, j], g, "one", cases, f"N = {n}, {'first' if j == 0 else 'second'} half")
     axes[0, 0].legend(fontsize=6)
     plots.save(fig, figures / "pini2013_fig13.png")
-    sel = s[(s.sweep == "pini2013_fig13") & (s.algorithm == "cost_based")]
+    sel = s[(s.sweep == "pini2013_fig13") & (s.algorithm == "cost_based") & (s.duration_h == longest)]
     rows, held, total = [], 0, 0
     for n in sorted(sel.N.unique()):
         g = sel[sel.N == n]
@@ -663,7 +673,7 @@ def _section_exploration(t: pd.DataFrame, s: pd.DataFrame, figures: Path) -> tup
             sorted(g.epsilon.unique()),
             "epsilon",
             [2, 4],
-            f"N = {n}: share of each L selected in the second and last quarters",
+            f"N = {n}, {longest:g} h: share of each L selected in the second and last quarters",
         )
         for eps in sorted(g.epsilon.unique()):
             q2 = _mean_selected(g[(g.epsilon == eps) & (g.quarter == 2)], 4.0)
@@ -680,7 +690,9 @@ def _section_exploration(t: pd.DataFrame, s: pd.DataFrame, figures: Path) -> tup
         *rows,
         "",
     ]
-    status["fig14"] = _verdict(held, total, f"{held} of {total} (eps > 0 moved longer, eps = 0 did not)")
+    status["fig14"] = _verdict(
+        held, total, f"{longest:g}-h runs: {held} of {total} (eps > 0 moved longer, eps = 0 did not)"
+    )
     lines += [f"{PAPER['fig14']}: {status['fig14']}.", ""]
     return lines, status
 
