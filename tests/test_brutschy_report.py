@@ -586,3 +586,36 @@ def test_table1_names_the_seeds_that_ran_only_the_optimums_neighbourhood():
     assert "seeds 6–7 ran N_s = 10–14 only" in line
     res = fixed_allocations(pd.DataFrame(full + near))
     assert list(res["r_opt_per_seed"] * 18) == [17, 17, 11, 11]
+
+
+def _fixed_levels(peaks: dict[str, int]) -> pd.DataFrame:
+    """fidelity_fixed runs by hand: per level, P of N_s = 10..14 falling 10 a storer away from its peak (2 seeds)."""
+    rows = [
+        {
+            "sweep": "fidelity_fixed",
+            "run_id": f"{level}-{ns}-s{seed}",
+            "overrides": json.dumps({"swarm.0.fidelity": level, "swarm.0.params.n_store": ns}),
+            "N": 18,
+            "n_store": float(ns),
+            "fidelity": level,
+            "seed": seed,
+            "objects_collected": 380.0 - 10 * abs(ns - peak) + seed,
+            "duration_min": 60.0,
+        }
+        for level, peak in peaks.items()
+        for ns in range(10, 15)
+        for seed in (1, 2)
+    ]
+    return pd.DataFrame(rows)
+
+
+def test_fidelity_fixed_names_each_levels_optimum_and_what_it_says():
+    method = pd.DataFrame({"allocation_ratio_final": [0.72, 0.67]}, index=["full", "fast"])
+    text = "\n".join(b12._fidelity_fixed(_fixed_levels({"full": 13, "fast": 12}), method))
+    assert "fast N_s = 12 (R 0.67), full N_s = 13 (R 0.72)" in text
+    assert "the method's median final R: fast 0.67, full 0.72" in text
+    assert "the method follows each level's arena" in text
+    assert "| 13 (0.72) | 372 | 382 |" in text  # medians of two seeds: 370 + 1.5 (fast), 380 + 1.5 (full)
+    text = "\n".join(b12._fidelity_fixed(_fixed_levels({"full": 12, "fast": 12}), method))
+    assert "peak at the same N_s" in text and "follows" not in text
+    assert "not run" in b12._fidelity_fixed(_fixed_levels({"full": 13}).iloc[0:0], method)[0]

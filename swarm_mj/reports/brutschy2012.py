@@ -2141,7 +2141,56 @@ def _section_fidelity(t: pd.DataFrame) -> tuple[list[str], dict]:
             _verdict(int(dp <= 0.1) + int(dr <= 0.05), 2),
             "median P within 10 %, median final R within 0.05",
         )
+        lines += _fidelity_fixed(t, med)
     return lines, status
+
+
+def _fidelity_fixed(t: pd.DataFrame, method: pd.DataFrame) -> list[str]:
+    """``fidelity_fixed``: the fixed allocations around the optimum at both levels, beside the
+    method's median final R of each level (``method``: the fidelity check's medians by level)."""
+    sub = t[t.sweep == "fidelity_fixed"]
+    if sub.empty:
+        return [
+            "(the arena's own optimum at each level not run: `swarm-mj sweep runs/brutschy2012/fidelity_fixed.toml`)",
+            "",
+        ]
+    n = int(sub.N.iloc[0])
+    p = sub.groupby(["n_store", "fidelity"]).objects_collected.median().unstack("fidelity")
+    lines = [
+        "Is the difference the method's or the arena's? The fixed allocations around the optimum, no switching, "
+        f"at both levels ({_runs_note(sub)}), median P:",
+        "",
+        "| N_s (R) | " + " | ".join(f"{f} P" for f in p.columns) + " |",
+        "|---|" + "---|" * len(p.columns),
+    ]
+    for ns, row in p.iterrows():
+        lines.append(f"| {ns:.0f} ({ns / n:.2f}) | " + " | ".join(f"{v:.0f}" for v in row) + " |")
+    best = {f: float(p[f].idxmax()) for f in p.columns}
+    lines += [
+        "",
+        "The best of these fixed allocations: "
+        + ", ".join(f"{f} N_s = {ns:.0f} (R {ns / n:.2f})" for f, ns in best.items())
+        + "; the method's median final R: "
+        + ", ".join(f"{f} {method.loc[f, 'allocation_ratio_final']:.2f}" for f in p.columns if f in method.index)
+        + ".",
+    ]
+    if {"full", "fast"} <= set(best):
+        if best["full"] > best["fast"]:
+            lines.append(
+                "Full 3D's own optimum lies at more storers than the fast level's: the levels differ in the task's "
+                "timing (how long a harvester and a storer take), and the method follows each level's arena."
+            )
+        elif best["full"] == best["fast"]:
+            lines.append(
+                "Both levels' fixed allocations peak at the same N_s: the arena's timing does not explain the "
+                "method's extra storers in full 3D, the switching does (the delays each level's robots wait)."
+            )
+        else:
+            lines.append(
+                "Full 3D's own optimum lies at fewer storers than the fast level's, against the method's extra "
+                "storers there: the arena's timing does not explain the difference."
+            )
+    return lines + [""]
 
 
 #: the likely reasons, shown where a row is not reproduced and its section gives none
