@@ -616,6 +616,14 @@ def test_fidelity_fixed_names_each_levels_optimum_and_what_it_says():
     assert "the method's median final R: fast 0.67, full 0.72" in text
     assert "the method follows each level's arena" in text
     assert "| 13 (0.72) | 372 | 382 |" in text  # medians of two seeds: 370 + 1.5 (fast), 380 + 1.5 (full)
-    text = "\n".join(b12._fidelity_fixed(_fixed_levels({"full": 12, "fast": 12}), method))
-    assert "peak at the same N_s" in text and "follows" not in text
+    # the same peak, and one storer more costs both levels alike: the arena does not explain the method's R
+    same = _fixed_levels({"full": 12, "fast": 12})
+    text = "\n".join(b12._fidelity_fixed(same, method))
+    assert "peak at N_s = 12; one storer more (N_s = 13) costs full 3D 2.6% of its peak and the fast level 2.6%" in text
+    assert "does not explain" in text and "follows" not in text
+    # full 3D loses less at 13 storers (where its method ends): its flatter optimum is the likely reason
+    same.loc[(same.fidelity == "full") & (same.n_store == 13), "objects_collected"] += 8
+    text = "\n".join(b12._fidelity_fixed(same, method))
+    assert "costs full 3D 0.5% of its peak and the fast level 2.6%" in text
+    assert "flatter towards more storers" in text and "likely follows" in text
     assert "not run" in b12._fidelity_fixed(_fixed_levels({"full": 13}).iloc[0:0], method)[0]

@@ -2174,23 +2174,46 @@ def _fidelity_fixed(t: pd.DataFrame, method: pd.DataFrame) -> list[str]:
         + ", ".join(f"{f} {method.loc[f, 'allocation_ratio_final']:.2f}" for f in p.columns if f in method.index)
         + ".",
     ]
-    if {"full", "fast"} <= set(best):
-        if best["full"] > best["fast"]:
-            lines.append(
-                "Full 3D's own optimum lies at more storers than the fast level's: the levels differ in the task's "
-                "timing (how long a harvester and a storer take), and the method follows each level's arena."
-            )
-        elif best["full"] == best["fast"]:
-            lines.append(
-                "Both levels' fixed allocations peak at the same N_s: the arena's timing does not explain the "
-                "method's extra storers in full 3D, the switching does (the delays each level's robots wait)."
-            )
-        else:
-            lines.append(
-                "Full 3D's own optimum lies at fewer storers than the fast level's, against the method's extra "
-                "storers there: the arena's timing does not explain the difference."
-            )
+    if {"full", "fast"} <= set(best) and {"full", "fast"} <= set(method.index):
+        lines.append(_fidelity_fixed_reading(sub, p, best, method.allocation_ratio_final, n))
     return lines + [""]
+
+
+def _fidelity_fixed_reading(
+    sub: pd.DataFrame, p: pd.DataFrame, best: dict[str, float], r_method: pd.Series, n: int
+) -> str:
+    """What the fixed allocations of both levels say of the method's final R in each (``p``: median
+    P by N_s and level, ``best``: each level's best N_s, ``r_method``: the method's median final R by level)."""
+    if best["full"] != best["fast"]:
+        more = best["full"] > best["fast"]
+        agrees = more == (r_method["full"] > r_method["fast"])
+        return f"Full 3D's own optimum lies at {'more' if more else 'fewer'} storers than the fast level's: " + (
+            "the levels differ in the task's timing (how long a harvester and a storer take), and the method "
+            "follows each level's arena."
+            if agrees
+            else "against the method's difference between the levels; the arena's timing does not explain it."
+        )
+    if r_method["full"] == r_method["fast"]:
+        return "Both levels' fixed allocations peak at the same N_s, and the method ends at the same R in both."
+    step = 1.0 if r_method["full"] > r_method["fast"] else -1.0
+    ns, side = best["full"] + step, "more" if step > 0 else "fewer"
+    if ns not in p.index:
+        return f"Both levels' fixed allocations peak at the same N_s; one storer {side} was not run."
+    cost = {f: 1 - p.loc[ns, f] / p.loc[best[f], f] for f in ("full", "fast")}
+    a, b = (sub[(sub.n_store == ns) & (sub.fidelity == f)].objects_collected for f in ("full", "fast"))
+    pval = mannwhitneyu(a, b, alternative="two-sided").pvalue
+    said = (
+        f"Both levels' fixed allocations peak at N_s = {best['full']:.0f}; one storer {side} (N_s = {ns:.0f}) costs "
+        f"full 3D {cost['full']:.1%} of its peak and the fast level {cost['fast']:.1%} (P at N_s = {ns:.0f}, full "
+        f"against fast: Mann–Whitney p {pval:.2g}, {len(a)} and {len(b)} runs)"
+    )
+    if cost["full"] < cost["fast"]:
+        return (
+            said + f": full 3D's optimum is flatter towards {side} storers, so the point where its robots' delays "
+            f"balance, where the method settles, likely lies nearer {ns:.0f} storers of {n}. The levels differ in "
+            "the task's timing on that side, which the method likely follows, rather than the switching being at fault."
+        )
+    return said + ": the arena's timing does not explain the method's difference between the levels."
 
 
 #: the likely reasons, shown where a row is not reproduced and its section gives none
