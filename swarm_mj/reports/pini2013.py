@@ -808,7 +808,9 @@ def _section_differences(t: pd.DataFrame, s: pd.DataFrame, tested: list[str], lo
         return lines + ["(needs cost-based and fixed runs)", ""]
     keys = ["sweep", "N", "sigma", "arena", "D", "duration_h", "fidelity"]
     pairs = _cost_and_best_fixed(cost, fixed, keys)
-    ratio = np.array([c.times_lost.median() / f.times_lost.median() for c, f in pairs], float)
+    with np.errstate(divide="ignore", invalid="ignore"):  # a best fixed L never lost: no ratio for that case
+        ratio = np.array([c.times_lost.median() / np.float64(f.times_lost.median()) for c, f in pairs], float)
+    ratio = ratio[np.isfinite(ratio)]
     walk_cb, walk_best = (np.array([_walk_share(runs[i]) for runs in pairs]) for i in (0, 1))
     sel = s[(s.algorithm == "cost_based") & (s.quarter == 4)]
     total = sel["count"].sum()
@@ -825,9 +827,9 @@ def _section_differences(t: pd.DataFrame, s: pd.DataFrame, tested: list[str], lo
         "",
         "- They get lost more: the median times lost of cost-based over the best fixed L's, per condition (case): "
         + (
-            f"{np.nanmin(ratio):.2f}-{np.nanmax(ratio):.2f} (median {np.nanmedian(ratio):.2f}; {len(ratio)} cases)."
-            if np.any(np.isfinite(ratio))
-            else "none lost in these runs."
+            f"{ratio.min():.2f}-{ratio.max():.2f} (median {np.median(ratio):.2f}; {len(ratio)} cases)."
+            if ratio.size
+            else "no case where the best fixed L's robots got lost (no ratio)."
         ),
         "- So they spend more of their time on the random walk of a lost robot (random_walk_time over N times the "
         "run's length, median per condition): "
