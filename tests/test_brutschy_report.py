@@ -11,9 +11,10 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pytest
 from conftest import cli
 
-from controllers.interface_delay import INTERFACE_SEARCHES
+from controllers.interface_delay import INTERFACE_SEARCHES, switch_probability
 from swarm_mj.registry import CONTROLLERS
 
 b12 = importlib.import_module("swarm_mj.reports.brutschy2012")  # the package's name is the report function
@@ -627,3 +628,23 @@ def test_fidelity_fixed_names_each_levels_optimum_and_what_it_says():
     assert "costs full 3D 0.5% of its peak and the fast level 2.6%" in text
     assert "flatter towards more storers" in text and "likely follows" in text
     assert "not run" in b12._fidelity_fixed(_fixed_levels({"full": 13}).iloc[0:0], method)[0]
+
+
+def test_fig10_s_tot_against_the_switching_probability_at_zero_delay():
+    # S_tot rising with p(0) = gamma / (1 + e^(m/k)) in every cell with m >= 5: rho 1; the cells
+    # above check (b)'s quarter are those with the largest p(0)
+    cells = _fig10_cells()
+    high = cells.m >= 5
+    p0 = pd.Series([switch_probability(0.0, 1.0, 1.0, m, k, 0.01) for m, k in zip(cells.m, cells.k, strict=True)])
+    assert p0[(cells.m == 5) & (cells.k == 5)].item() == pytest.approx(0.01 / (1.0 + np.e))
+    cells.loc[high, "switches_total"] = 10.0 + 10.0 * p0[high].rank(method="min")  # ties where p(0) underflows
+    zero = b12._fig10_s_tot_at_zero_delay(cells, 0.01)
+    assert zero["cells"] == 30 and zero["rho"] == pytest.approx(1.0)
+    dark = cells.switches_total.min() + 0.25 * (cells.switches_total.max() - cells.switches_total.min())
+    fail = high & (cells.switches_total > dark)
+    assert zero["p0_fail_min"] == pytest.approx(p0[fail].min())
+    assert zero["p0_hold_max"] == pytest.approx(p0[high & ~fail].max())
+    assert zero["p0_hold_max"] < zero["p0_fail_min"]
+    # S_tot falling with p(0) instead: rho -1
+    cells.loc[high, "switches_total"] = 400.0 - 10.0 * p0[high].rank(method="min")
+    assert b12._fig10_s_tot_at_zero_delay(cells, 0.01)["rho"] == pytest.approx(-1.0)

@@ -23,10 +23,11 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from scipy.stats import mannwhitneyu
+from scipy.stats import mannwhitneyu, spearmanr
 
 from swarm_mj import plots
 from swarm_mj.config import read_toml, set_dotted, validate
+from swarm_mj.controllers.interface_delay import switch_probability
 from swarm_mj.registry import CONTROLLERS
 from swarm_mj.scenarios.harvest_store import mean_absolute_error
 from swarm_mj.sweep import load_results, load_sweep
@@ -696,6 +697,24 @@ def _fig10_checks(med: pd.DataFrame) -> tuple[list[tuple[str, str, bool]], dict]
     return checks, {"by_m": by_m, "by_k": by_k}
 
 
+def _fig10_s_tot_at_zero_delay(med: pd.DataFrame, gamma: float) -> dict:
+    """How one arena's S_tot over the cells with m >= 5 follows the switching probability per
+    control cycle at zero interface delay, p(0) = gamma / (1 + e^(m/k)) (Brutschy 2012, Eqs. 2-3
+    at d = 0, where r drops out): the Spearman rank correlation of the cells' median S_tot with
+    p(0), and p(0) of the cells above the darkest quarter (check (b)'s failures) and below it."""
+    s = med.switches_total
+    dark = s.min() + 0.25 * (s.max() - s.min())  # as check (b)
+    high_m = med[med.m >= 5]
+    p0 = np.array([switch_probability(0.0, 1.0, 1.0, m, k, gamma) for m, k in zip(high_m.m, high_m.k, strict=True)])
+    fail = (high_m.switches_total > dark).to_numpy()
+    return {
+        "rho": float(spearmanr(p0, high_m.switches_total).statistic),
+        "cells": len(high_m),
+        "p0_fail_min": float(p0[fail].min()) if fail.any() else np.nan,
+        "p0_hold_max": float(p0[~fail].max()) if (~fail).any() else np.nan,
+    }
+
+
 def _section_fig10(t: pd.DataFrame, figures: Path, t1: dict) -> tuple[list[str], dict]:
     sub = t[t.sweep == "fig10"]
     lines = ["## Fig. 10: m × k", ""]
@@ -774,9 +793,13 @@ def _section_fig10(t: pd.DataFrame, figures: Path, t1: dict) -> tuple[list[str],
                     "the median over the cells of 5 ≤ m ≤ 25)"
                 )
         if len(many):
+            zero = _fig10_s_tot_at_zero_delay(med, float(g.gamma.iloc[0]))
             why.append(
                 f"{arena} S_tot {many.switches_total.min():.0f}–{many.switches_total.max():.0f} at "
                 + ", ".join(f"m = {m:g}, k = {'/'.join(f'{k:g}' for k in c.k)}" for m, c in many.groupby("m"))
+                + f" (over the {zero['cells']} cells with m ≥ 5 S_tot follows Eq. 2's p at zero delay, "
+                f"γ / (1 + e^(m/k)), with Spearman ρ {zero['rho']:.2f}; the cells above the quarter have "
+                f"p(0) ≥ {zero['p0_fail_min']:.2g} a cycle, the others ≤ {zero['p0_hold_max']:.2g})"
             )
         reasons += why
         held += sum(ok for *_, ok in checks)
@@ -817,6 +840,8 @@ def _section_fig10(t: pd.DataFrame, figures: Path, t1: dict) -> tuple[list[str],
                 "; ".join(reasons)
                 + "; S_tot: with a large k the sigmoid of Eq. 2 is shallow (θ = −m / k at d = 0), so at a small m "
                 "the robots switch at short delays already, where the paper's Fig. 10b is low for every m ≥ 5; "
+                "Eq. 2 gives the paper's robots the same p(0), so the gap lies in how many control cycles they "
+                "wait in the interface, or in Fig. 10b's grey scale, which the paper does not give; "
                 f"{grid_note}"
             )
             if failed
