@@ -39,13 +39,17 @@ def check_step(world: World, t_start: float) -> None:
     control period that started at ``t_start`` (s; MuJoCo's reset may have changed the clock)."""
     d = world.data
     counts = d.warning.number
-    if counts.any() or not _finite(d.qpos, d.qvel):
+    if not _healthy(counts, d.qpos, d.qvel):
         raise PhysicsError(_describe_step(world, counts, t_start))
 
 
 @numba.njit(cache=True, nogil=True)
-def _finite(qpos, qvel):
-    """Whether every entry of both arrays is finite."""
+def _healthy(counts, qpos, qvel):
+    """Whether no warning counter is raised and every entry of both state arrays is finite (one
+    compiled call: numpy's ``any`` on the 7 counters alone cost more than this whole check)."""
+    for c in counts:
+        if c != 0:
+            return False
     for a in (qpos, qvel):
         for v in a:
             if not math.isfinite(v):
