@@ -146,3 +146,41 @@ def test_pini_report_pairs_cost_based_with_the_best_fixed_length():
     assert list(best.case.unique()) == ["fixed 1.0"] and len(best) == 2  # median 25 beats 10
     assert _walk_share(cost) == pytest.approx(3600.0 / (2 * 3600.0))
     assert _walk_share(best) == pytest.approx(1800.0 / (2 * 3600.0))  # the median of 1440 and 2160
+
+
+def test_pini_environment_section_judges_the_longest_runs(tmp_path):
+    """Figs. 10-11 with runs of two lengths: the table has a row per length, the checks and the
+    selections use the longest only (here the 20-h runs hold both checks, the 2-h runs neither)."""
+    import pandas as pd
+
+    from swarm_mj.reports.pini2013 import _section_environment
+
+    runs, sel = [], []
+    for hours, good in ((2.0, False), (20.0, True)):
+        for arena, sweep, L in (
+            ("pini2013-small", "pini2013_fig10_small", 3.0),
+            ("pini2013-huge", "pini2013_fig10_huge", 2.0),
+        ):
+            row = {"sweep": sweep, "arena": arena, "N": 4, "sigma": 0.0134, "D": 4.0, "duration_h": hours}
+            row |= {"fidelity": "fast", "seed": 1}
+            runs += [
+                {**row, "case": "fixed 2.0", "algorithm": "fixed", "objects_delivered": 100},
+                {**row, "case": "cost-based", "algorithm": "cost_based", "objects_delivered": 95 if good else 60},
+            ]
+            # the huge arena's L lower than the small one's in the 20-h runs only
+            length = L if good else 5.0 - L
+            sel.append({**row, "algorithm": "cost_based", "quarter": 4, "L_sel": length, "count": 10})
+    lines, status = _section_environment(pd.DataFrame(runs), pd.DataFrame(sel), tmp_path)
+    text = "\n".join(lines)
+    assert "| 2 | pini2013-huge | 4 | 100 | 60 |" in text and "| 20 | pini2013-huge | 4 | 100 | 95 |" in text
+    assert "the checks and figures below use the 20-h runs" in text
+    assert status["fig10_11"].startswith(
+        "reproduced (20-h runs: cost-based within 10 % of the best reference in 2 of 2"
+    )
+    assert "| pini2013-huge | 4 | 2.00 |" in text
+    # without the 20-h runs the same tables fail both checks
+    two = pd.DataFrame(runs).query("duration_h == 2.0")
+    _, status2 = _section_environment(two, pd.DataFrame(sel).query("duration_h == 2.0"), tmp_path)
+    assert status2["fig10_11"].startswith(
+        "not reproduced (2-h runs: cost-based within 10 % of the best reference in 0 of 2"
+    )

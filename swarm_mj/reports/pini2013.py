@@ -490,31 +490,40 @@ def _verdict(held: int, total: int, detail: str) -> str:
 
 def _reference_section(
     t: pd.DataFrame, sweeps: list[str], group: str, title: str, figure: Path
-) -> tuple[list[str], pd.Series]:
+) -> tuple[list[str], pd.Series, float]:
+    """A section's table of median objects delivered per (``group``, N, case), a row per run
+    length where the sweeps ran more than one, and its box plots; returns the lines, the medians of
+    the longest runs (the checks use those) and that length, h."""
     sub = t[t.sweep.isin(sweeps)]
     lines = [title, ""]
     if sub.empty:
-        return lines + ["(not run)", ""], pd.Series(dtype=float)
-    lines += [f"{', '.join(f'`{w}`' for w in sweeps)}: {_runs_note(sub)}. Median objects delivered:", ""]
+        return lines + ["(not run)", ""], pd.Series(dtype=float), float("nan")
+    hours = sorted(sub.duration_h.unique())
+    longest = float(hours[-1])
+    judged = f"; the checks and figures below use the {longest:g}-h runs" if len(hours) > 1 else ""
+    lines += [f"{', '.join(f'`{w}`' for w in sweeps)}: {_runs_note(sub)}{judged}. Median objects delivered:", ""]
     cases = [c for c in ("fixed 1.0", "fixed 2.0", "fixed 3.0", "never partition", "random init", "cost-based")]
     cases = [c for c in cases if c in set(sub.case)]
-    med = _medians(sub, [group, "N", "case"])
-    keys = sorted({(g, n) for g, n, _ in med.index})
-    lines += [f"| {group} | N | " + " | ".join(cases) + " |", "|---|---|" + "---|" * len(cases)]
-    for g, n in keys:
-        lines.append(f"| {g} | {n} | " + " | ".join(f"{med.get((g, n, c), float('nan')):.0f}" for c in cases) + " |")
+    by_hours = _medians(sub, ["duration_h", group, "N", "case"])
+    keys = sorted({(h, g, n) for h, g, n, _ in by_hours.index})
+    head = "| hours " if len(hours) > 1 else ""
+    lines += [f"{head}| {group} | N | " + " | ".join(cases) + " |", "|---" * (2 + bool(head) + len(cases)) + "|"]
+    for h, g, n in keys:
+        cells = " | ".join(f"{by_hours.get((h, g, n, c), float('nan')):.0f}" for c in cases)
+        lines.append((f"| {h:g} " if head else "") + f"| {g} | {n} | {cells} |")
     lines.append("")
+    sub = sub[sub.duration_h == longest]
     groups = sorted(sub[group].unique())
     fig, axes = plt.subplots(len(groups), 1, figsize=(7, 3 * len(groups)), squeeze=False)
     for ax, g in zip(axes[:, 0], groups, strict=True):
         _boxes(ax, sub[sub[group] == g], "N", cases, f"{group} = {g}")
         ax.legend(fontsize=7)
     plots.save(fig, figure)
-    return lines, med
+    return lines, by_hours.xs(longest, level="duration_h"), longest
 
 
 def _section_environment(t: pd.DataFrame, s: pd.DataFrame, figures: Path) -> tuple[list[str], dict[str, str]]:
-    lines, med = _reference_section(
+    lines, med, longest = _reference_section(
         t,
         ["pini2013_fig10_small", "pini2013_fig10_huge"],
         "arena",
@@ -534,7 +543,11 @@ def _section_environment(t: pd.DataFrame, s: pd.DataFrame, figures: Path) -> tup
         if np.isfinite(cb) and np.isfinite(best):
             total += 1
             held += cb >= 0.9 * best
-    sel = s[s.sweep.isin(["pini2013_fig10_small", "pini2013_fig10_huge"]) & (s.algorithm == "cost_based")]
+    sel = s[
+        s.sweep.isin(["pini2013_fig10_small", "pini2013_fig10_huge"])
+        & (s.algorithm == "cost_based")
+        & (s.duration_h == longest)
+    ]
     rows = []
     for arena in sorted(sel.arena.unique()):
         for n in sorted(sel.N.unique()):
@@ -564,7 +577,7 @@ def _section_environment(t: pd.DataFrame, s: pd.DataFrame, figures: Path) -> tup
         "",
     ]
     detail = (
-        f"cost-based within 10 % of the best reference in {held} of {total} conditions; "
+        f"{longest:g}-h runs: cost-based within 10 % of the best reference in {held} of {total} conditions; "
         f"the huge arena's mean L lower than the small one's for {sum(lower)} of {len(lower)} N"
     )
     parts = ([held > total / 2] if total else []) + ([sum(lower) > len(lower) / 2] if lower else [])
@@ -574,7 +587,7 @@ def _section_environment(t: pd.DataFrame, s: pd.DataFrame, figures: Path) -> tup
 
 
 def _section_distance(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict[str, str]]:
-    lines, med = _reference_section(
+    lines, med, _ = _reference_section(
         t, ["pini2013_fig12"], "D", "## Sect. 5.3, Fig. 12: the source-to-nest distance", figures / "pini2013_fig12.png"
     )
     status: dict[str, str] = {}
