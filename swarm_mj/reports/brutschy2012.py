@@ -663,6 +663,11 @@ def _section_fig9(t: pd.DataFrame, figures: Path) -> tuple[list[str], dict]:
     return lines, status
 
 
+def _darkest_quarter(s_tot: pd.Series) -> float:
+    """Check (b)'s bound: the top of the darkest quarter of a map's grey scale, min + (max - min) / 4."""
+    return float(s_tot.min() + 0.25 * (s_tot.max() - s_tot.min()))
+
+
 def _fig10_checks(med: pd.DataFrame) -> tuple[list[tuple[str, str, bool]], dict]:
     """The four checks of the paper's reading of Fig. 10 (Sect. 5.4) on one arena's cell medians
     (columns m, k, mae, switches_total, p): the m-profile is, per m, the median over k of the
@@ -670,8 +675,7 @@ def _fig10_checks(med: pd.DataFrame) -> tuple[list[tuple[str, str, bool]], dict]
     by_m = med.groupby("m")[["mae", "switches_total", "p"]].median()
     by_k = med.groupby("k")[["mae", "switches_total", "p"]].median()
     best_mae, best_p = float(by_m.mae.idxmin()), float(by_m.p.idxmax())
-    s = med.switches_total
-    dark = s.min() + 0.25 * (s.max() - s.min())  # the darkest quarter of the map's grey scale
+    dark = _darkest_quarter(med.switches_total)
     high_m = med[med.m >= 5]
     spread_m = by_m.max() - by_m.min()
     spread_k = by_k.max() - by_k.min()
@@ -702,8 +706,7 @@ def _fig10_s_tot_at_zero_delay(med: pd.DataFrame, gamma: float) -> dict:
     control cycle at zero interface delay, p(0) = gamma / (1 + e^(m/k)) (Brutschy 2012, Eqs. 2-3
     at d = 0, where r drops out): the Spearman rank correlation of the cells' median S_tot with
     p(0), and p(0) of the cells above the darkest quarter (check (b)'s failures) and below it."""
-    s = med.switches_total
-    dark = s.min() + 0.25 * (s.max() - s.min())  # as check (b)
+    dark = _darkest_quarter(med.switches_total)
     high_m = med[med.m >= 5]
     p0 = np.array([switch_probability(0.0, 1.0, 1.0, m, k, gamma) for m, k in zip(high_m.m, high_m.k, strict=True)])
     fail = (high_m.switches_total > dark).to_numpy()
@@ -773,8 +776,7 @@ def _section_fig10(t: pd.DataFrame, figures: Path, t1: dict) -> tuple[list[str],
         lines += [f"| {m:g} | {r.mae:.3f} | {r.switches_total:.0f} | {r.p:.3f} |" for m, r in by_m.iterrows()]
         lines.append("")
         inside = by_m[(by_m.index >= 5) & (by_m.index <= 15)]
-        s_tot = med.switches_total
-        many = med[(med.m >= 5) & (s_tot > s_tot.min() + 0.25 * (s_tot.max() - s_tot.min()))]
+        many = med[(med.m >= 5) & (med.switches_total > _darkest_quarter(med.switches_total))]
         # the seeds' scatter: per cell the range over its seeds, the median over the cells of 5 <= m <= 25
         rng = g.assign(p=g.objects_collected / p_max.get(arena, np.nan)).groupby(["m", "k"])[["mae", "p"]]
         scatter = (rng.max() - rng.min()).reset_index()
