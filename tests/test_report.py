@@ -164,6 +164,10 @@ def test_pini_environment_section_judges_the_longest_runs(tmp_path):
             row = {"sweep": sweep, "arena": arena, "N": 4, "sigma": 0.0134, "D": 4.0, "duration_h": hours}
             row |= {"fidelity": "fast", "seed": 1}
             runs += [
+                *(
+                    [{**row, "case": "never partition", "algorithm": "never_partition", "objects_delivered": 50}]
+                    * (not good)
+                ),
                 {**row, "case": "fixed 2.0", "algorithm": "fixed", "objects_delivered": 100},
                 {**row, "case": "cost-based", "algorithm": "cost_based", "objects_delivered": 95 if good else 60},
             ]
@@ -172,7 +176,8 @@ def test_pini_environment_section_judges_the_longest_runs(tmp_path):
             sel.append({**row, "algorithm": "cost_based", "quarter": 4, "L_sel": length, "count": 10})
     lines, status = _section_environment(pd.DataFrame(runs), pd.DataFrame(sel), tmp_path)
     text = "\n".join(lines)
-    assert "| 2 | pini2013-huge | 4 | 100 | 60 |" in text and "| 20 | pini2013-huge | 4 | 100 | 95 |" in text
+    # never partition ran in the 2-h runs only: a dash in the 20-h rows
+    assert "| 2 | pini2013-huge | 4 | 100 | 50 | 60 |" in text and "| 20 | pini2013-huge | 4 | 100 | – | 95 |" in text
     assert "the checks and figures below use the 20-h runs" in text
     assert status["fig10_11"].startswith(
         "reproduced (20-h runs: cost-based within 10 % of the best reference in 2 of 2"

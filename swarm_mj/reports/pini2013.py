@@ -509,7 +509,7 @@ def _reference_section(
     head = "| hours " if len(hours) > 1 else ""
     lines += [f"{head}| {group} | N | " + " | ".join(cases) + " |", "|---" * (2 + bool(head) + len(cases)) + "|"]
     for h, g, n in keys:
-        cells = " | ".join(f"{by_hours.get((h, g, n, c), float('nan')):.0f}" for c in cases)
+        cells = " | ".join(f"{by_hours[h, g, n, c]:.0f}" if (h, g, n, c) in by_hours else "–" for c in cases)
         lines.append((f"| {h:g} " if head else "") + f"| {g} | {n} | {cells} |")
     lines.append("")
     sub = sub[sub.duration_h == longest]
