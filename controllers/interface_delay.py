@@ -203,7 +203,9 @@ class InterfaceDelay(Controller):
 
     Params:
         mode: "method", "fixed" or "single" (see the module docstring).
-        m, k, gamma: the method's shift, steepness and largest per-cycle probability (Eqs. 2-3).
+        m: the shift of Eq. 3's sigmoid (a higher m: a robot waits longer before it switches).
+        k: the steepness of Eq. 3's sigmoid (a lower k: a steeper rise).
+        gamma: Eq. 2's largest switching probability per control cycle.
         switch_cost: c_s, seconds a robot waits after switching.
         speed: cruise speed, m/s.
         first_role: every robot's subtask at the start: "harvest" (all harvesters, the default:
