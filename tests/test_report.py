@@ -189,3 +189,48 @@ def test_pini_environment_section_judges_the_longest_runs(tmp_path):
     assert status2["fig10_11"].startswith(
         "not reproduced (2-h runs: cost-based within 10 % of the best reference in 0 of 2"
     )
+
+
+def test_pini_long_section_checks_best_fixed_and_never_partition():
+    """Fig. 7's first two findings at 20 h, from hand-made runs: the best fixed L per (N, sigma)
+    among the lengths each condition ran, strictly shorter over sigma and over N; never partition
+    near the best at the smallest N and lowest noise, behind at the largest N where it ran."""
+    import pandas as pd
+
+    from swarm_mj.reports.pini2013 import _long_references, _never_partition_checks, _shrink_checks
+
+    low, bar = 0.00268, 0.0134
+    # (N, sigma) -> {case: objects}; best fixed: 2.0 / 1.0 at N = 4, 1.5 / 0.5 at N = 20
+    design = {
+        (4, low): {"fixed 1.0": 90, "fixed 2.0": 120, "fixed 3.0": 100, "never partition": 110},
+        (4, bar): {"fixed 0.5": 60, "fixed 1.0": 80, "fixed 1.5": 70},
+        (20, low): {"fixed 1.0": 400, "fixed 1.5": 450, "fixed 2.0": 430, "never partition": 300},
+        (20, bar): {"fixed 0.5": 380, "fixed 1.0": 350, "fixed 1.5": 300},
+    }
+    runs = [
+        {"sweep": "pini2013_long", "N": n, "sigma": sg, "duration_h": 20.0, "case": case, "objects_delivered": v}
+        for (n, sg), cases in design.items()
+        for case, v in cases.items()
+    ]
+    status: dict[str, str] = {}
+    text = "\n".join(_long_references(pd.DataFrame(runs), status))
+    assert "N = 4, 0.2 sigma_bar: 2 m (of 1-3 m)" in text and "N = 20, 1 sigma_bar: 0.5 m (of 0.5-1.5 m)" in text
+    assert status["long_best_fixed"].startswith("reproduced (20-h runs: 4 of 4 strictly shorter")
+    # never partition: 110 of the best 120 at N = 4 (near), 300 against 450 at N = 20 (behind), at
+    # the one sigma it ran there
+    assert status["long_never"] == (
+        "reproduced (20-h runs: never partition at N = 4, sigma = 0.2 sigma_bar: 110 against the best 120 "
+        "(near best, criterion >= 90 %); at N = 20 behind the best fixed partition at 0.2 sigma_bar)"
+    )
+    # one condition out of order: N = 20 at low noise best at 2.5, longer than N = 4's 2.0
+    assert _shrink_checks({(4, low): 2.0, (4, bar): 1.0, (20, low): 2.5, (20, bar): 0.5})[:2] == (3, 4)
+    # never partition far below the best at small N, ahead of every fixed L at large N: 0 of 2
+    med = pd.Series(
+        {
+            (4, low, "fixed 2.0"): 120,
+            (4, low, "never partition"): 80,
+            (20, low, "fixed 2.0"): 300,
+            (20, low, "never partition"): 310,
+        }
+    )
+    assert _never_partition_checks(med, ["fixed 2.0"], ["fixed 2.0", "never partition"])[:2] == (0, 2)

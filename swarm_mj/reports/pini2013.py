@@ -66,6 +66,8 @@ PAPER = {
     "long": "at 20 simulated h (Sect. 5.1): cost-based performs well (near the best fixed L), ahead of random_init",
     "fig14": "after the perception change eps = 0.3 and 0.6 move their peak to longer L (2.0 -> 3.5 m), eps = 0 not",
 }
+PAPER["long_best_fixed"] = f"at 20 simulated h: {PAPER['fig7_best_fixed']}"
+PAPER["long_never"] = f"at 20 simulated h: {PAPER['fig7_never']}"
 
 
 #: the readings tested against today's (sweep name: the reading, its sweep file, its setting, what it is);
@@ -378,30 +380,11 @@ def _section_basic(t: pd.DataFrame, s: pd.DataFrame, figures: Path) -> tuple[lis
     plots.save(fig, figures / "pini2013_fig7.png")
     lines += ["Figure `pini2013_fig7.png` (as the paper's Fig. 7: the best fixed L of each condition).", ""]
 
-    # finding 1: the best fixed L against sigma and N
-    series = [[best_L[(n, sg)] for sg in sigmas if (n, sg) in best_L] for n in sorted({n for n, _ in best_L})]
-    series += [[best_L[(n, sg)] for n in sorted({n for n, _ in best_L}) if (n, sg) in best_L] for sg in sigmas]
-    checks = [all(b < a for a, b in zip(ls, ls[1:], strict=False)) for ls in series if len(ls) > 1]
-    held = sum(checks)
-    detail = f"{held} of {len(checks)} strictly shorter (each N over sigma, each sigma over N)"
-    status["fig7_best_fixed"] = _verdict(held, len(checks), detail)
-    # finding 2: never partition
-    never_lines = []
-    small, large = min(basic.N), max(basic.N)
-    low = min(s_ for s_ in sigmas if s_ > 0) if any(s_ > 0 for s_ in sigmas) else sigmas[0]
-    best_small = max(med.get((small, low, c), -np.inf) for c in order)
-    never_small = med.get((small, low, "never partition"), float("nan"))
-    near_small = never_small >= 0.9 * best_small
-    behind_large = all(
-        med.get((large, sg, "never partition"), np.inf) < max(med.get((large, sg, c), -np.inf) for c in fixed)
-        for sg in sigmas
-    )
-    never_lines.append(
-        f"never partition at N = {small}, sigma = {_sigma_label(low)}: {never_small:.0f} against the best "
-        f"{best_small:.0f} ({'near best' if near_small else 'not near best'}, criterion >= 90 %); at N = {large} "
-        f"{'behind' if behind_large else 'not behind'} the best fixed partition at every sigma"
-    )
-    status["fig7_never"] = _verdict(int(near_small) + int(behind_large), 2, never_lines[-1])
+    # finding 1: the best fixed L against sigma and N; finding 2: never partition
+    held, total, detail = _shrink_checks(best_L)
+    status["fig7_best_fixed"] = _verdict(held, total, detail)
+    held, total, never_detail = _never_partition_checks(med, fixed, order)
+    status["fig7_never"] = _verdict(held, total, never_detail)
     # finding 3: cost-based against the best fixed and random_init
     within, ahead, total = 0, 0, 0
     for n, sg in conds:
@@ -419,7 +402,7 @@ def _section_basic(t: pd.DataFrame, s: pd.DataFrame, figures: Path) -> tuple[lis
         "Findings (the paper's text, Sect. 5.1):",
         "",
         f"- {PAPER['fig7_best_fixed']}: best fixed L per row above; {status['fig7_best_fixed']}.",
-        f"- {PAPER['fig7_never']}: {never_lines[-1]}.",
+        f"- {PAPER['fig7_never']}: {never_detail}.",
         f"- {PAPER['fig7_cost']}: {detail}.",
         "",
     ]
@@ -471,6 +454,43 @@ def _section_basic(t: pd.DataFrame, s: pd.DataFrame, figures: Path) -> tuple[lis
     )
     lines += [f"{PAPER['fig8_9']}: {status['fig8_9']}.", ""]
     return lines, status
+
+
+def _shrink_checks(best_L: dict[tuple, float]) -> tuple[int, int, str]:
+    """Fig. 7's first finding on the best fixed L per (N, sigma): strictly shorter along each N over
+    sigma and along each sigma over N, where a line has two points or more; (held, checks, detail)."""
+    ns, sigmas = sorted({n for n, _ in best_L}), sorted({sg for _, sg in best_L})
+    series = [[best_L[(n, sg)] for sg in sigmas if (n, sg) in best_L] for n in ns]
+    series += [[best_L[(n, sg)] for n in ns if (n, sg) in best_L] for sg in sigmas]
+    checks = [all(b < a for a, b in zip(ls, ls[1:], strict=False)) for ls in series if len(ls) > 1]
+    held = sum(checks)
+    return held, len(checks), f"{held} of {len(checks)} strictly shorter (each N over sigma, each sigma over N)"
+
+
+def _never_partition_checks(med: pd.Series, fixed: list[str], cases: list[str]) -> tuple[int, int, str]:
+    """Fig. 7's second finding from the medians per (N, sigma, case): never partition within 90 % of
+    the best case at the smallest N and lowest noise above 0, and behind the best fixed L at the
+    largest N at every sigma it ran; (held, checks, detail)."""
+    ns, sigmas = sorted({n for n, _, _ in med.index}), sorted({sg for _, sg, _ in med.index})
+    small, large = ns[0], ns[-1]
+    low = min((sg for sg in sigmas if sg > 0), default=sigmas[0])
+    never = "never partition"
+    held, total, parts = 0, 0, []
+    if (small, low, never) in med:
+        best_small = max(med.get((small, low, c), -np.inf) for c in cases)
+        near = med[small, low, never] >= 0.9 * best_small
+        held, total = held + near, total + 1
+        parts.append(
+            f"never partition at N = {small}, sigma = {_sigma_label(low)}: {med[small, low, never]:.0f} against the "
+            f"best {best_small:.0f} ({'near best' if near else 'not near best'}, criterion >= 90 %)"
+        )
+    ran = [sg for sg in sigmas if (large, sg, never) in med]
+    if ran:
+        behind = all(med[large, sg, never] < max(med.get((large, sg, c), -np.inf) for c in fixed) for sg in ran)
+        held, total = held + behind, total + 1
+        where = "every sigma" if len(ran) == len(sigmas) else ", ".join(_sigma_label(sg) for sg in ran)
+        parts.append(f"at N = {large} {'behind' if behind else 'not behind'} the best fixed partition at {where}")
+    return held, total, "; ".join(parts)
 
 
 def _mode(q: pd.DataFrame) -> str:
@@ -781,7 +801,37 @@ def _section_long(t: pd.DataFrame, s: pd.DataFrame) -> tuple[list[str], dict[str
         else "no condition with cost-based and a fixed L"
     )
     lines += ["", f"{PAPER['long']}: {_verdict(held, len(checks), detail)}.", ""]
-    return lines, {"long": _verdict(held, len(checks), detail)}
+    status = {"long": _verdict(held, len(checks), detail)}
+    return lines + _long_references(sub, status), status
+
+
+def _long_references(sub: pd.DataFrame, status: dict[str, str]) -> list[str]:
+    """Fig. 7's first two findings (the best fixed L, never partition) from the longest runs of
+    ``fig7_long.toml``, with the fixed lengths each condition ran; adds their verdicts to ``status``."""
+    runs = sub[sub.duration_h == sub.duration_h.max()]
+    h = float(runs.duration_h.iloc[0])
+    fixed = sorted(c for c in set(runs.case) if c.startswith("fixed"))
+    cases = fixed + [c for c in ("never partition", "random init", "cost-based") if c in set(runs.case)]
+    med = _medians(runs[runs.case.isin(cases)], ["N", "sigma", "case"])
+    best_L, shown = {}, []
+    for (n, sg), g in runs.groupby(["N", "sigma"]):
+        case, _ = _best_fixed(g[g.case.isin(fixed)])
+        if case is None:
+            continue
+        best_L[(n, sg)] = float(case.split()[1])
+        ran = sorted(float(c.split()[1]) for c in set(g.case) if c in fixed)
+        shown.append(f"N = {n}, {_sigma_label(sg)}: {best_L[(n, sg)]:g} m (of {ran[0]:g}-{ran[-1]:g} m)")
+    held, total, detail = _shrink_checks(best_L)
+    status["long_best_fixed"] = _verdict(held, total, f"{h:g}-h runs: {detail}")
+    held, total, never = _never_partition_checks(med, fixed, cases)
+    status["long_never"] = _verdict(held, total, f"{h:g}-h runs: {never}" if total else "")
+    return [
+        f"The best fixed L of the {h:g}-h runs, among the fixed lengths each condition ran: {'; '.join(shown)}.",
+        "",
+        f"- {PAPER['fig7_best_fixed']}: {status['long_best_fixed']}.",
+        f"- {PAPER['fig7_never']}: {status['long_never']}.",
+        "",
+    ]
 
 
 def _learning_lines(t: pd.DataFrame) -> list[str]:
@@ -1143,6 +1193,8 @@ def write_report(study: Path, outputs: list[Path], figures: Path) -> Path:
         ("Fig. 12: D = 6 m", "fig12"),
         ("Fig. 13: exploration, objects", "fig13"),
         ("Fig. 14: exploration, selected L", "fig14"),
+        ("Fig. 7 at 20 h: best fixed L", "long_best_fixed"),
+        ("Fig. 7 at 20 h: never partition", "long_never"),
         ("Fig. 7 at 20 h: cost-based", "long"),
     ]
     lines = [
