@@ -643,21 +643,25 @@ def _section_exploration(t: pd.DataFrame, s: pd.DataFrame, figures: Path) -> tup
         judged += ", the shorter runs are shown beside them"
     lines += [
         f"`fig13.toml`: {_runs_note(sub)}; the camera range grows from 0.5 to 1.2 m at half time; {judged}. "
-        "Median objects delivered in each half:",
+        "Median objects delivered in each half (the seeds' range in brackets):",
         "",
         "| hours | N | case | first half | second half | runs |",
         "|---|---|---|---|---|---|",
     ]
+
+    def spread(x: pd.Series) -> str:
+        return f"{x.median():.0f}" + (f" ({x.min():.0f}-{x.max():.0f})" if len(x) > 1 else "")
+
     for (h, n, case), g in sub.groupby(["duration_h", "N", "case"]):
         lines.append(
-            f"| {h:g} | {n} | {case} | {g.objects_delivered_first_half.median():.0f} | "
-            f"{g.objects_delivered_second_half.median():.0f} | {len(g)} |"
+            f"| {h:g} | {n} | {case} | {spread(g.objects_delivered_first_half)} | "
+            f"{spread(g.objects_delivered_second_half)} | {len(g)} |"
         )
     lines.append("")
     sub = sub[sub.duration_h == longest]
     first = sub.groupby(["N", "case"]).objects_delivered_first_half.median()
     second = sub.groupby(["N", "case"]).objects_delivered_second_half.median()
-    checks = []
+    checks, compared = [], []  # compared: (N, what, half, (case, case)) for the seeds' ranges
     for n in sorted(sub.N.unique()):
         f, sc = first[n], second[n]
         if "fixed 2.0" in f.index:
@@ -676,6 +680,7 @@ def _section_exploration(t: pd.DataFrame, s: pd.DataFrame, figures: Path) -> tup
                     sc["cost-based eps 0.3"] > sc["cost-based eps 0"],
                 )
             )
+            compared.append((n, f"N = {n}: eps = 0.3 against eps = 0", "second", ("eps 0.3", "eps 0")))
         if {"cost-based eps 0.3", "cost-based eps 0.6"} <= set(sc.index):
             checks.append(
                 (
@@ -684,9 +689,24 @@ def _section_exploration(t: pd.DataFrame, s: pd.DataFrame, figures: Path) -> tup
                     and bool(f["cost-based eps 0.6"] < f["cost-based eps 0.3"]),
                 )
             )
+            for half in ("first", "second"):
+                compared.append((n, f"N = {n}: eps = 0.6 against eps = 0.3", half, ("eps 0.6", "eps 0.3")))
     detail = f"{longest:g}-h runs: " + "; ".join(f"{what}: {'yes' if ok else 'no'}" for what, ok in checks)
     status["fig13"] = _verdict(sum(ok for _, ok in checks), len(checks), detail)
     lines += [f"{PAPER['fig13']}: {status['fig13']}.", ""]
+    if compared:
+        lines += ["The epsilon comparisons against the seeds' scatter (each case's range over its seeds):", ""]
+    for n, what, half, pair in compared:
+        col = sub[sub.N == n].groupby("case")[f"objects_delivered_{half}_half"]
+        lo, hi = col.min(), col.max()
+        a, b = (f"cost-based {c}" for c in pair)
+        apart = lo[a] > hi[b] or lo[b] > hi[a]
+        lines.append(
+            f"- {what}, {half} half: {lo[a]:.0f}-{hi[a]:.0f} against {lo[b]:.0f}-{hi[b]:.0f} "
+            f"({'apart' if apart else 'overlapping: not settled by these seeds'})"
+        )
+    if compared:
+        lines.append("")
     ns = sorted(sub.N.unique())
     cases = sorted(sub.case.unique())
     fig, axes = plt.subplots(len(ns), 2, figsize=(10, 3 * len(ns)), squeeze=False)
