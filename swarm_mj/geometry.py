@@ -252,6 +252,12 @@ def cast_rings(poses, ring_owner, sensor_pos, sensor_dir, max_range, circles, wa
     wall_reach = max_range + ring + 1e-6
     near = np.empty(len(radii), np.int64)  # the circles within reach of the current robot
     near_walls = np.empty(len(seg_a), np.int64)  # the segments within wall_reach of it
+    # circles not binned (one cell): sorted by x, so each ring visits only those in its x-window
+    # (widened by 1e-9 m so that rounding cannot drop one the distance test below keeps); the
+    # nearest hit does not depend on the order the circles are tried
+    one_cell = nx * ny == 1
+    by_x = np.argsort(centres[:, 0]) if one_cell else items
+    xs = centres[by_x, 0] if one_cell else centres[:0, 0]
     for i in range(n):
         x, y, c, s = poses[i, 0], poses[i, 1], math.cos(poses[i, 2]), math.sin(poses[i, 2])
         n_walls = 0
@@ -259,24 +265,42 @@ def cast_rings(poses, ring_owner, sensor_pos, sensor_dir, max_range, circles, wa
             if _segment_distance(x, y, seg_a[w, 0], seg_a[w, 1], seg_b[w, 0], seg_b[w, 1]) <= wall_reach:
                 near_walls[n_walls] = w
                 n_walls += 1
-        ix0, ix1 = _cells(x - reach, x + reach, lo[0], cell, nx)
-        iy0, iy1 = _cells(y - reach, y + reach, lo[1], cell, ny)
         count = 0
-        for ix in range(ix0, ix1):
-            for iy in range(iy0, iy1):
-                cid = ix * ny + iy
-                for q in range(start[cid], start[cid + 1]):
-                    m = items[q]
-                    dx, dy = centres[m, 0] - x, centres[m, 1] - y
-                    if owner[m] != ring_owner[i] and dx * dx + dy * dy <= reach * reach:
-                        near[count] = m
-                        count += 1
+        if one_cell:
+            q0 = np.searchsorted(xs, x - reach - 1e-9)
+            q1 = np.searchsorted(xs, x + reach + 1e-9, side="right")
+            for q in range(q0, q1):
+                m = by_x[q]
+                dx, dy = centres[m, 0] - x, centres[m, 1] - y
+                if owner[m] != ring_owner[i] and dx * dx + dy * dy <= reach * reach:
+                    near[count] = m
+                    count += 1
+        else:
+            ix0, ix1 = _cells(x - reach, x + reach, lo[0], cell, nx)
+            iy0, iy1 = _cells(y - reach, y + reach, lo[1], cell, ny)
+            for ix in range(ix0, ix1):
+                for iy in range(iy0, iy1):
+                    cid = ix * ny + iy
+                    for q in range(start[cid], start[cid + 1]):
+                        m = items[q]
+                        dx, dy = centres[m, 0] - x, centres[m, 1] - y
+                        if owner[m] != ring_owner[i] and dx * dx + dy * dy <= reach * reach:
+                            near[count] = m
+                            count += 1
+        # no wall segment within wall_reach (> ring) of the centre: every sensor origin lies on
+        # the centre's side of every wall, so it is inside a wall only if the centre is; and a
+        # ring with neither a wall nor a circle in reach reads inf on every ray (bit for bit what
+        # its rays would give)
+        clear = n_walls == 0 and not _in_walls(x, y, width, height, boxes)
+        if clear and count == 0:
+            out[i, :] = np.inf
+            continue
         for j in range(k):
             ox = x + c * sensor_pos[j, 0] - s * sensor_pos[j, 1]
             oy = y + s * sensor_pos[j, 0] + c * sensor_pos[j, 1]
             ux = c * sensor_dir[j, 0] - s * sensor_dir[j, 1]
             uy = s * sensor_dir[j, 0] + c * sensor_dir[j, 1]
-            if _in_walls(ox, oy, width, height, boxes):
+            if not clear and _in_walls(ox, oy, width, height, boxes):
                 out[i, j] = 0.0
                 continue
             best = _ray_walls(ox, oy, ux, uy, seg_a, seg_b, near_walls, n_walls)

@@ -49,7 +49,10 @@ def brute_rings(poses, owner, pos, dirs, max_range, shapes):
             tw = (ao[..., 0] * e[1] - ao[..., 1] * e[0]) / den
             sw = (ao[..., 0] * u[..., 1] - ao[..., 1] * u[..., 0]) / den
         best = np.minimum(best, np.where((np.abs(den) > 1e-12) & (tw >= 0) & (sw >= 0) & (sw <= 1), tw, np.inf))
-    return np.where(best <= max_range, best, np.inf)
+    best = np.where(best <= max_range, best, np.inf)
+    # a sensor origin outside the walled square is inside a wall: 0
+    outside = (o < 0).any(axis=-1) | (o > SIZE).any(axis=-1)
+    return np.where(outside, 0.0, best)
 
 
 @pytest.mark.parametrize("seed, n", [(0, 400), (1, 400), (2, 400), (3, 40)])
@@ -66,6 +69,35 @@ def test_rings_match_brute_force(seed, n):
     want = brute_rings(poses, robots, pos, dirs, 0.3, shapes)
     assert shapes.grid.nx * shapes.grid.ny > 1000 if n == 400 else shapes.grid.nx * shapes.grid.ny == 1
     assert np.isfinite(want).mean() > (0.1 if n == 400 else 0.01)  # dense enough for hits
+    np.testing.assert_allclose(got, want, atol=1e-12)
+
+
+@pytest.mark.parametrize("n", [400, 100])
+def test_rings_by_the_walls_match_brute_force(n):
+    """Robots along the walls, some with sensors through them (0) and the rest with walls in
+    reach, beside robots in the open with nothing near (inf on every ray): with the grid and
+    without it."""
+    shapes = crowd(7, n)
+    rng = np.random.default_rng(7)
+    robots = np.flatnonzero(shapes.owner >= 0)[:60]
+    # a third 0.02-0.1 m from a wall (the ring's sensors sit 0.06 m out), the rest where they are
+    gap = rng.uniform(0.02, 0.1, len(robots))
+    side = rng.integers(0, 4, len(robots))
+    xy = shapes.centres[robots].copy()
+    by_wall = np.arange(len(robots)) % 3 == 0
+    xy[by_wall & (side == 0), 0] = gap[by_wall & (side == 0)]
+    xy[by_wall & (side == 1), 0] = SIZE - gap[by_wall & (side == 1)]
+    xy[by_wall & (side == 2), 1] = gap[by_wall & (side == 2)]
+    xy[by_wall & (side == 3), 1] = SIZE - gap[by_wall & (side == 3)]
+    shapes.centres[robots] = xy
+    poses = np.column_stack([xy, rng.uniform(-np.pi, np.pi, len(robots))])
+    angles = np.radians(7.5 + 15 * np.arange(24))
+    dirs = np.column_stack([np.cos(angles), np.sin(angles)])
+    pos = 0.06 * dirs
+    got = cast_rings(poses, robots, pos, dirs, 0.3, shapes.circle_args(), shapes.wall_args())
+    want = brute_rings(poses, robots, pos, dirs, 0.3, shapes)
+    assert (want == 0).any(axis=1).sum() >= 5  # some rings reach through a wall
+    assert np.isinf(want).all(axis=1).sum() >= 5  # and some see nothing at all
     np.testing.assert_allclose(got, want, atol=1e-12)
 
 
