@@ -201,6 +201,18 @@ def _segment_distance(x, y, ax, ay, bx, by):
 
 
 @_jit
+def _walls_near(x, y, seg_a, seg_b, reach, out):
+    """Writes to ``out`` the indices of the wall segments within ``reach`` of (x, y); returns
+    their count."""
+    count = 0
+    for w in range(len(seg_a)):
+        if _segment_distance(x, y, seg_a[w, 0], seg_a[w, 1], seg_b[w, 0], seg_b[w, 1]) <= reach:
+            out[count] = w
+            count += 1
+    return count
+
+
+@_jit
 def _ray_circle(ox, oy, ux, uy, cx, cy, r):
     """Distance along the ray to the circle (0 from inside it), inf where it misses."""
     px, py = ox - cx, oy - cy
@@ -260,11 +272,7 @@ def cast_rings(poses, ring_owner, sensor_pos, sensor_dir, max_range, circles, wa
     xs = centres[by_x, 0] if one_cell else centres[:0, 0]
     for i in range(n):
         x, y, c, s = poses[i, 0], poses[i, 1], math.cos(poses[i, 2]), math.sin(poses[i, 2])
-        n_walls = 0
-        for w in range(len(seg_a)):
-            if _segment_distance(x, y, seg_a[w, 0], seg_a[w, 1], seg_b[w, 0], seg_b[w, 1]) <= wall_reach:
-                near_walls[n_walls] = w
-                n_walls += 1
+        n_walls = _walls_near(x, y, seg_a, seg_b, wall_reach, near_walls)
         count = 0
         if one_cell:
             q0 = np.searchsorted(xs, x - reach - 1e-9)
@@ -314,10 +322,12 @@ def cast_rings(poses, ring_owner, sensor_pos, sensor_dir, max_range, circles, wa
 
 
 @_jit
-def _walls_block(p, q, seg_a, seg_b, seg_height):
-    """Whether the sight line p -> q (3D) crosses a wall below its top."""
+def _walls_block(p, q, seg_a, seg_b, seg_height, which, count):
+    """Whether the sight line p -> q (3D) crosses one of the wall segments ``which[:count]``
+    below its top."""
     dx, dy = q[0] - p[0], q[1] - p[1]
-    for s in range(len(seg_a)):
+    for w in range(count):
+        s = which[w]
         ex, ey = seg_b[s, 0] - seg_a[s, 0], seg_b[s, 1] - seg_a[s, 1]
         ax, ay = seg_a[s, 0] - p[0], seg_a[s, 1] - p[1]
         denom = dx * ey - dy * ex
@@ -403,6 +413,7 @@ def light_readings(poses, eye_height, owner, sensor_dir, lights, intensity, circ
     """
     n, k, nl = len(poses), len(sensor_dir), len(lights)
     out = np.zeros((n, k))
+    every_wall = np.arange(len(walls[0]))  # a light may be far: every segment is tested
     eye = np.empty(3)
     for i in range(n):
         eye[0], eye[1], eye[2] = poses[i, 0], poses[i, 1], eye_height
@@ -410,9 +421,9 @@ def light_readings(poses, eye_height, owner, sensor_dir, lights, intensity, circ
         for j in range(nl):
             dx, dy, dz = lights[j, 0] - eye[0], lights[j, 1] - eye[1], lights[j, 2] - eye[2]
             d = math.sqrt(dx * dx + dy * dy + dz * dz)
-            if _walls_block(eye, lights[j], walls[0], walls[1], walls[2]) or _circles_block(
-                eye, lights[j], owner[i], -1, circles
-            ):
+            if _walls_block(
+                eye, lights[j], walls[0], walls[1], walls[2], every_wall, len(every_wall)
+            ) or _circles_block(eye, lights[j], owner[i], -1, circles):
                 continue
             gain = intensity[j] / (1.0 + d * d)
             ux, uy = dx / max(d, 1e-9), dy / max(d, 1e-9)
@@ -442,8 +453,13 @@ def nearest_targets(poses, eye_height, owner, max_range, k, targets, target_owne
     bearing = np.zeros((n, k))
     r2 = max_range * max_range
     eye = np.empty(3)
+    # a wall segment farther than max_range from the eye cannot cross a sight line to a target
+    # within max_range: each eye tests only the segments nearer (the same answers, bit for bit)
+    near_walls = np.empty(len(seg_a), np.int64)
+    wall_reach = max_range + 1e-6
     for i in range(n):
         eye[0], eye[1], eye[2] = poses[i, 0], poses[i, 1], eye_height
+        n_walls = _walls_near(eye[0], eye[1], seg_a, seg_b, wall_reach, near_walls)
         for t in range(len(targets)):
             if target_owner[t] == owner[i]:
                 continue
@@ -452,7 +468,7 @@ def nearest_targets(poses, eye_height, owner, max_range, k, targets, target_owne
             if d2 > r2:
                 continue
             d = math.sqrt(d2)
-            if d >= dist[i, k - 1] or _walls_block(eye, targets[t], seg_a, seg_b, seg_height):
+            if d >= dist[i, k - 1] or _walls_block(eye, targets[t], seg_a, seg_b, seg_height, near_walls, n_walls):
                 continue
             slot = k - 1
             while slot > 0 and dist[i, slot - 1] > d:

@@ -156,3 +156,62 @@ def test_nearest_targets_sorted_within_range():
         np.testing.assert_allclose(
             bearing[i, : len(want)], np.angle(np.exp(1j * (np.arctan2(rel[:, 1], rel[:, 0]) - poses[i, 2]))), atol=1e-12
         )
+
+
+def test_nearest_targets_behind_walls_match_brute_force():
+    """Interior walls hide targets: robots near them and far from them, against a brute force
+    over every wall segment (each eye tests only the segments within its range)."""
+    rng = np.random.default_rng(11)
+    w = SIZE
+    boxes = []
+    for cx, cy, length in ((3.0, 3.0, 4.0), (8.0, 7.0, 3.0), (6.0, 10.0, 5.0)):
+        boxes.append(
+            [
+                [cx - length / 2, cy - 0.05],
+                [cx + length / 2, cy - 0.05],
+                [cx + length / 2, cy + 0.05],
+                [cx - length / 2, cy + 0.05],
+            ]
+        )
+    corners = [np.array([[0, 0], [w, 0], [w, w], [0, w]], float)] + [np.array(b, float) for b in boxes]
+    seg_a = np.vstack(corners)
+    seg_b = np.vstack([np.roll(c, -1, axis=0) for c in corners])
+    seg_height = np.concatenate([np.full(4, 0.2), np.full(12, 0.1)])
+    n = 300
+    # robots within 0.6 m of a wall's line, and anywhere
+    xy = rng.uniform(0.3, w - 0.3, (n, 2))
+    near = np.arange(n) % 2 == 0
+    which = rng.integers(0, 3, n)
+    for b, (cx, cy, length) in enumerate(((3.0, 3.0, 4.0), (8.0, 7.0, 3.0), (6.0, 10.0, 5.0))):
+        rows = near & (which == b)
+        xy[rows, 0] = cx + rng.uniform(-length / 2, length / 2, rows.sum())
+        xy[rows, 1] = cy + np.where(rng.random(rows.sum()) < 0.5, -1, 1) * rng.uniform(0.1, 0.6, rows.sum())
+    poses = np.column_stack([xy, rng.uniform(-np.pi, np.pi, n)])
+    targets = np.column_stack([xy, np.full(n, 0.05)])  # LED rings below the interior walls' tops
+    owners = np.arange(n)
+    shapes = Shapes(np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0, int), seg_a, seg_b, seg_height, (w, w))
+    eye, k, reach = 0.08, 6, 1.0
+    idx, dist, _ = nearest_targets(poses, eye, owners, reach, k, targets, owners, shapes.wall_args())
+    hidden_somewhere = 0
+    for i in range(n):
+        d = np.linalg.norm(targets[:, :2] - xy[i], axis=1)
+        d[i] = np.inf
+        # sight line eye -> target against every segment: crossing at 0 < t < 1, 0 <= v <= 1, below the top
+        p, q = xy[i], targets[:, :2]
+        dxy = q - p
+        e = seg_b - seg_a
+        a = seg_a[None] - p  # (1, S, 2)
+        den = dxy[:, None, 0] * e[None, :, 1] - dxy[:, None, 1] * e[None, :, 0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (a[..., 0] * e[None, :, 1] - a[..., 1] * e[None, :, 0]) / den
+            v = (a[..., 0] * dxy[:, None, 1] - a[..., 1] * dxy[:, None, 0]) / den
+        z = eye + t * (targets[:, None, 2] - eye)
+        blocked = ((np.abs(den) > 1e-12) & (t > 0) & (t < 1) & (v >= 0) & (v <= 1) & (z <= seg_height[None])).any(1)
+        hidden_somewhere += int((blocked & (d <= reach)).any())
+        d = np.where(blocked, np.inf, d)
+        want = np.argsort(d, kind="stable")[:k]
+        want = want[d[want] <= reach]
+        assert list(idx[i, : len(want)]) == list(want), i
+        assert np.all(idx[i, len(want) :] == -1)
+        np.testing.assert_allclose(dist[i, : len(want)], d[want], atol=1e-12)
+    assert hidden_somewhere >= 50  # the walls do hide targets from many robots
