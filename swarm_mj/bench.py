@@ -15,10 +15,12 @@ drive inputs replayed as the run wrote them (no sensors, controllers, scenario, 
 recording). Replayed inputs give the same trajectories as the run whenever the scenario changes
 no body (no grips, teleports or welds): ``floor_replay_exact`` says whether the final state
 matched bit for bit. ``of_floor`` is the run's real-time factor as a fraction of the floor's.
+Each case times its stretch ``REPEATS`` times, the run and its floor alternately, and reports the
+fastest of each (and that run's phase shares).
 
 The ``env`` case steps ``pini-20`` through ``swarm_mj.env.make_env`` instead, its group driven
 by a numpy policy over the observation dict (recording as the run case does), and times the
-``pini-20`` run case in the same process, alternately, best of ``ENV_REPEATS`` each: its target
+``pini-20`` run case in the same process, alternately, best of ``REPEATS`` each: its target
 is at most ``ENV_OVERHEAD_TARGET`` more wall time per simulated second than that run.
 """
 
@@ -63,8 +65,10 @@ QUICK_FRACTION = 0.2
 ENV_CASE, ENV_BASE = "env", "pini-20"
 #: The env case may take this much more wall time per simulated second than its run case.
 ENV_OVERHEAD_TARGET = 0.15
-#: Timed stretches of each, alternated (the best of each counts: the machine may be shared).
-ENV_REPEATS = 3
+#: Timed stretches of each case: a run case alternates its run and its floor, the env case its
+#: env and its run case; the best of each counts (timeit's reading: on a shared machine noise
+#: only adds time, and a machine's speed may swing between two stretches a second apart).
+REPEATS = 3
 
 
 @dataclass(frozen=True)
@@ -279,7 +283,7 @@ def _measure(case: Case, fidelity: str, quick: bool, queue, plugins: tuple[str, 
     extra, target = {}, TARGETS.get((case.name, fidelity))
     if case.name == ENV_CASE:
         runs, envs = [], []
-        for _ in range(ENV_REPEATS):
+        for _ in range(REPEATS):
             runs.append(_time_run(config, quick))
             envs.append(_time_env(config, quick))
         timed = min(envs, key=lambda r: r.wall)
@@ -288,8 +292,12 @@ def _measure(case: Case, fidelity: str, quick: bool, queue, plugins: tuple[str, 
         extra = {"run_case": ENV_BASE, "run_real_time_factor": run_rtf, "overhead_vs_run": timed.wall / run_wall - 1.0}
         target = run_rtf / (1.0 + ENV_OVERHEAD_TARGET)
     else:
-        timed = _time_run(config, quick)
-        floor_wall, exact = _time_floor(config, timed)
+        runs, floors = [], []
+        for _ in range(REPEATS):
+            runs.append(_time_run(config, quick))
+            floors.append(_time_floor(config, runs[-1]))
+        timed = min(runs, key=lambda r: r.wall)
+        floor_wall, exact = min(f for f, _ in floors), all(e for _, e in floors)
         extra = {
             "floor_real_time_factor": timed.seconds / floor_wall,
             "of_floor": floor_wall / timed.wall,

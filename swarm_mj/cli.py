@@ -302,7 +302,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    from swarm_mj.bench import HEADER, machine, run_bench, scaling_exponent, write_json
+    from swarm_mj.bench import HEADER, REPEATS, machine, run_bench, scaling_exponent, write_json
 
     try:
         load_plugins(args.plugins)
@@ -312,7 +312,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     info = machine()
     print(
         f"machine: {info['cpu']}, {info['cores']} cores, numpy's SIMD {info['simd']}, Python {info['python']}; "
-        f"commit {info['commit']}"
+        f"commit {info['commit']}; each case the fastest of {REPEATS} timed stretches (its floor's likewise)"
     )
     print(HEADER)
     try:
