@@ -13,8 +13,8 @@ import numpy as np
 import pandas as pd
 import pytest
 from conftest import cli
+from swarm_mj.controllers.interface_delay import INTERFACE_SEARCHES, switch_probability
 
-from controllers.interface_delay import INTERFACE_SEARCHES, switch_probability
 from swarm_mj.registry import CONTROLLERS
 
 b12 = importlib.import_module("swarm_mj.reports.brutschy2012")  # the package's name is the report function
