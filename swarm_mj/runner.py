@@ -148,9 +148,10 @@ class Sampler:
             return
         table = self.trajectories()
         if self._writer is None:
-            # dictionary pages for the two dictionary columns only: trying them on the float
-            # columns (pyarrow's default) took 3 of a 100-robot chunk's 4 ms and a fifth of the file
-            self._writer = pq.ParquetWriter(self.trajectories_path, table.schema, use_dictionary=["robot", "state"])
+            # dictionary pages for the dictionary columns only: trying them on the float columns
+            # (pyarrow's default) took 3 of a 100-robot chunk's 4 ms and a fifth of the file
+            dictionary = [f.name for f in table.schema if pa.types.is_dictionary(f.type)]
+            self._writer = pq.ParquetWriter(self.trajectories_path, table.schema, use_dictionary=dictionary)
         self._writer.write_table(table)
         self.metrics_frame().to_csv(self.metrics_path, index=False, mode="w" if self._csv_header else "a",
                                     header=self._csv_header)  # fmt: skip

@@ -212,8 +212,8 @@ def test_pini_long_section_checks_best_fixed_and_never_partition():
         for (n, sg), cases in design.items()
         for case, v in cases.items()
     ]
-    status: dict[str, str] = {}
-    text = "\n".join(_long_references(pd.DataFrame(runs), status))
+    lines, status = _long_references(pd.DataFrame(runs))
+    text = "\n".join(lines)
     assert "N = 4, 0.2 sigma_bar: 2 m (of 1-3 m)" in text and "N = 20, 1 sigma_bar: 0.5 m (of 0.5-1.5 m)" in text
     assert status["long_best_fixed"].startswith("reproduced (20-h runs: 4 of 4 strictly shorter")
     # never partition: 110 of the best 120 at N = 4 (near), 300 against 450 at N = 20 (behind), at

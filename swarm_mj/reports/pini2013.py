@@ -821,13 +821,14 @@ def _section_long(t: pd.DataFrame, s: pd.DataFrame) -> tuple[list[str], dict[str
         else "no condition with cost-based and a fixed L"
     )
     lines += ["", f"{PAPER['long']}: {_verdict(held, len(checks), detail)}.", ""]
-    status = {"long": _verdict(held, len(checks), detail)}
-    return lines + _long_references(sub, status), status
+    references, status = _long_references(sub)
+    return lines + references, {"long": _verdict(held, len(checks), detail), **status}
 
 
-def _long_references(sub: pd.DataFrame, status: dict[str, str]) -> list[str]:
+def _long_references(sub: pd.DataFrame) -> tuple[list[str], dict[str, str]]:
     """Fig. 7's first two findings (the best fixed L, never partition) from the longest runs of
-    ``fig7_long.toml``, with the fixed lengths each condition ran; adds their verdicts to ``status``."""
+    ``fig7_long.toml``, with the fixed lengths each condition ran: the lines and their verdicts."""
+    status: dict[str, str] = {}
     runs = sub[sub.duration_h == sub.duration_h.max()]
     h = float(runs.duration_h.iloc[0])
     fixed = sorted(c for c in set(runs.case) if c.startswith("fixed"))
@@ -851,7 +852,7 @@ def _long_references(sub: pd.DataFrame, status: dict[str, str]) -> list[str]:
         f"- {PAPER['fig7_best_fixed']}: {status['long_best_fixed']}.",
         f"- {PAPER['fig7_never']}: {status['long_never']}.",
         "",
-    ]
+    ], status
 
 
 def _learning_lines(t: pd.DataFrame) -> list[str]:
