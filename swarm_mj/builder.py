@@ -6,11 +6,12 @@ gripper weld; the compiled model's ids are then looked up once per group.
 
 The robots attach without what mj_step would place every step for nobody (``robots.robot_spec``
 with ``physics_only``): their geoms that only render, their sensor sites and rangefinders (the
-sensor layer casts from the robot type's sensor layout; MuJoCo's sensors are off in the step).
-That is a third of a fast foot-bot step, with the same trajectories bit for bit; the robots'
-collision hulls are in the visible geom group, so a viewer of the physics model (dm_control's)
-still shows them. ``scene_spec`` builds the same world whole (the same bodies and joints, in the
-same order), for renders and MuJoCo's own rangefinders (``swarm_mj.scene``). The controllers and
+sensor layer casts from the robot type's sensor layout; MuJoCo's sensors are off in the step),
+nor the rendering shell those geoms leave empty. That is a third of a fast foot-bot step, with
+the same trajectories bit for bit; the robots' collision hulls are in the visible geom group,
+so a viewer of the physics model (dm_control's) still shows them. ``scene_spec`` builds the
+same world whole (the same joints, in the same order, and the shells), for renders and MuJoCo's
+own rangefinders (``swarm_mj.scene``). The controllers and
 the scenario are the classes the configuration resolved when the file was read.
 """
 
@@ -76,6 +77,7 @@ def build(config: Config, seed: int) -> Assembly:
     except Exception as exc:
         raise ValueError(f"cannot compile the world: {exc}") from exc
     model.flg_surfacevel = 1
+    model.opt.disableflags |= _idle_stages(model)
     if config.run.physics_dt > CONTACT_TIMECONST / 2:
         _stiffen_planar_contacts(model, config.run.physics_dt)
     data = mujoco.MjData(model)
@@ -202,6 +204,29 @@ def _objects(model: mujoco.MjModel, names: list[str], kinds: list[str], home: np
         colour=model.geom_rgba[geoms, :3].copy().reshape(-1, 3),
         home=home,
     )
+
+
+def _idle_stages(model: mujoco.MjModel) -> int:
+    """Disable bits of the step's stages that ``model`` gives nothing to compute: springs and
+    dampers (with no gravity compensation or fluid forces either: the two bits off skip every
+    passive force), friction loss, limits and control clamping. MuJoCo would loop over every
+    joint, tendon and actuator each step to find nothing; the trajectories are the same bit
+    for bit (4-13 % of a fast physics step)."""
+    bits = mujoco.mjtDisableBit
+    flags = 0
+    no_fluid = model.opt.density == 0 and model.opt.viscosity == 0
+    if no_fluid and not model.body_gravcomp.any() and model.nflex == 0:
+        if not (model.jnt_stiffness.any() or model.tendon_stiffness.any()):
+            flags |= bits.mjDSBL_SPRING
+        if not (model.dof_damping.any() or model.tendon_damping.any()):
+            flags |= bits.mjDSBL_DAMPER
+    if not (model.dof_frictionloss.any() or model.tendon_frictionloss.any()):
+        flags |= bits.mjDSBL_FRICTIONLOSS
+    if not (model.jnt_limited.any() or model.tendon_limited.any()):
+        flags |= bits.mjDSBL_LIMIT
+    if not model.actuator_ctrllimited.any():
+        flags |= bits.mjDSBL_CLAMPCTRL
+    return int(flags)
 
 
 def _let_objects_sleep(model: mujoco.MjModel, objects: Objects) -> None:

@@ -71,7 +71,7 @@ class FrameRenderer:
             g = next(g for g in world.groups if follow in g.names)
             self.camera = mujoco.MjvCamera()
             self.camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-            self.camera.trackbodyid = int(g.body_ids[g.names.index(follow)])
+            self.camera.trackbodyid = model.body(f"{follow}/{g.rtype.root}").id  # the scene's ids, not the physics'
             self.camera.distance, self.camera.elevation, self.camera.azimuth = 1.2, -55.0, 90.0
 
     def render(self) -> np.ndarray:

@@ -128,8 +128,9 @@ HULL_GROUP = 2
 def robot_spec(name: str, level: Level, physics_only: bool = False) -> mujoco.MjSpec:
     """A fresh spec of robot ``name`` at fidelity ``level``, ready to attach to an arena; with
     ``physics_only``, without what only renders or cross-checks: geoms that collide with
-    nothing, sites other than ``PHYSICS_SITES`` and the MJCF sensors (the same bodies and
-    joints; its collision hull in the visible group ``HULL_GROUP``).
+    nothing, sites other than ``PHYSICS_SITES``, the MJCF sensors and the bodies they leave
+    empty (the rendering shell: mj_step would place it every step, 5-10 % of a fast step; the
+    same joints, trajectories bit for bit; its collision hull in the visible group ``HULL_GROUP``).
 
     A copy of the spec built once per process (loading and stripping it took 7 ms a robot, a
     quarter of a short sweep run); the compiled model is byte for byte the same."""
@@ -152,6 +153,10 @@ def _robot_spec(name: str, level: Level, physics_only: bool) -> mujoco.MjSpec:
                 spec.delete(geom)
             elif geom.contype & BODY_BIT:
                 geom.group = HULL_GROUP
+        # a body left with nothing (the rendering shell) would still be placed every step
+        for body in list(spec.bodies)[1:]:
+            if not (body.geoms or body.sites or body.joints or body.bodies or body.mass):
+                spec.delete(body)
     return spec
 
 

@@ -2,8 +2,10 @@
 
 The physics model (``World.model``) has no robot geom that only renders, and no sensor site or
 rangefinder (``robots.robot_spec``): mj_step would place each of them every step for nobody,
-which is about a third of a fast foot-bot step. The ``Scene`` is the same world compiled with
-all of them (``builder.scene_spec``: the same bodies and joints, so the physics state carries over), and
+which is about a third of a fast foot-bot step; nor the robots' rendering shells, bodies left
+empty without them. The ``Scene`` is the same world compiled with all of them
+(``builder.scene_spec``: the same joints in the same order, so the physics state carries over;
+body ids differ, so look bodies up by name), and
 ``sync`` brings it to the world's present: the state (qpos), what the world shows (the robots'
 LED rings, the floor zones, the lights on or off), then kinematics. Renders, videos and MuJoCo's
 own rangefinders (``sensors.proximity_mujoco``) read the scene; nothing in the loop does.
@@ -36,8 +38,8 @@ class Scene:
         self.world = world
         self.model = scene_spec(world.config).compile()
         self.data = mujoco.MjData(self.model)
-        if self.model.nq != world.model.nq or self.model.nbody != world.model.nbody:
-            raise RuntimeError("the scene's model must have the physics model's bodies and joints")
+        if self.model.nq != world.model.nq or self.model.njnt != world.model.njnt:
+            raise RuntimeError("the scene's model must have the physics model's joints")
         m = self.model
         #: per group: (n, n_leds) LED geom ids and (n,) translucent ring ids
         self.leds = [

@@ -1,4 +1,4 @@
-"""The physics model without what only renders, and the scene that renders it: the same bodies,
+"""The physics model without what only renders, and the scene that renders it: the same joints,
 posed from the physics, showing the LED rings, zones and lights."""
 
 from __future__ import annotations
@@ -24,7 +24,10 @@ def test_the_physics_model_keeps_only_what_collides_and_the_scene_has_everything
     assert robot_geoms and all(m.geom_contype[i] or m.geom_conaffinity[i] for i in robot_geoms)
     assert [m.site(i).name.split("/")[-1] for i in range(m.nsite) if m.site(i).name.startswith(names[0])] == ["gripper"]
     assert m.nsensor == 0 and s.nsensor == 2 * world.groups[0].rtype.n_proximity
-    assert s.ngeom > m.ngeom and s.nsite > m.nsite and (s.nq, s.nbody) == (m.nq, m.nbody)
+    assert s.ngeom > m.ngeom and s.nsite > m.nsite and (s.nq, s.njnt) == (m.nq, m.njnt)
+    # the rendering shells (bodies left empty) are not in the physics model
+    assert [m.body(i).name for i in range(m.nbody) if m.body(i).name.endswith("/shell")] == []
+    assert s.nbody == m.nbody + len(names)
 
 
 def test_the_scene_follows_the_physics():
@@ -32,8 +35,25 @@ def test_the_scene_follows_the_physics():
     world.run(2.0)
     world.scene.sync()
     mujoco.mj_kinematics(world.model, world.data)  # mj_step leaves xpos at the step's start
-    np.testing.assert_array_equal(world.scene.data.xpos, world.data.xpos)
-    np.testing.assert_array_equal(world.scene.data.xquat, world.data.xquat)
+    s = world.scene
+    same = [(s.model.body(world.model.body(i).name).id, i) for i in range(world.model.nbody)]
+    scene_ids, ids = map(list, zip(*same, strict=True))
+    np.testing.assert_array_equal(s.data.xpos[scene_ids], world.data.xpos[ids])
+    np.testing.assert_array_equal(s.data.xquat[scene_ids], world.data.xquat[ids])
+    shell = s.model.body(f"{world.groups[0].names[0]}/shell").id  # moves with its robot
+    np.testing.assert_array_equal(s.data.xpos[shell], world.data.xpos[world.groups[0].body_ids[0]])
+
+
+def test_a_followed_robot_is_tracked_by_its_body_in_the_scene():
+    """The scene's body ids are not the physics model's (no shells there): the tracking camera
+    looks the robot up in the scene."""
+    world = make_world(robot="footbot", fidelity="fast", poses=[[1.0, 2.5, 0.0], [2.0, 2.5, 1.0]])
+    follow = world.groups[0].names[1]
+    frames = FrameRenderer(world, size=(160, 120), follow=follow)
+    try:
+        assert world.scene.model.body(frames.camera.trackbodyid).name == f"{follow}/footbot"
+    finally:
+        frames.close()
 
 
 def _red_pixels(frame: np.ndarray) -> int:
@@ -90,3 +110,33 @@ def test_each_robot_spec_is_a_fresh_copy():
     world, again = make_world(), make_world()  # two builds in one process compile the same model
     assert world.model.nbody == again.model.nbody
     np.testing.assert_array_equal(world.model.geom_size, again.model.geom_size)
+
+
+def test_the_step_skips_only_the_stages_the_model_gives_nothing_to_compute():
+    from swarm_mj.builder import _idle_stages
+
+    bits = mujoco.mjtDisableBit
+    idle = (
+        bits.mjDSBL_SPRING | bits.mjDSBL_DAMPER | bits.mjDSBL_FRICTIONLOSS | bits.mjDSBL_LIMIT | bits.mjDSBL_CLAMPCTRL
+    )
+    for fidelity in ("fast", "full"):
+        assert make_world(fidelity=fidelity).model.opt.disableflags & idle == idle
+    xml = """<mujoco><worldbody><body {body}><joint name="j" type="hinge" {joint}/>
+      <geom size="0.1"/></body></worldbody><actuator><motor joint="j" {motor}/></actuator></mujoco>"""
+
+    def skipped(body="", joint="", motor="") -> set[str]:
+        flags = _idle_stages(mujoco.MjModel.from_xml_string(xml.format(body=body, joint=joint, motor=motor)))
+        return {
+            n
+            for n in ("SPRING", "DAMPER", "FRICTIONLOSS", "LIMIT", "CLAMPCTRL")
+            if flags & getattr(bits, f"mjDSBL_{n}")
+        }
+
+    assert skipped() == {"SPRING", "DAMPER", "FRICTIONLOSS", "LIMIT", "CLAMPCTRL"}
+    assert skipped(joint='stiffness="1"') == {"DAMPER", "FRICTIONLOSS", "LIMIT", "CLAMPCTRL"}
+    assert skipped(joint='damping="1"') == {"SPRING", "FRICTIONLOSS", "LIMIT", "CLAMPCTRL"}
+    assert skipped(joint='frictionloss="1"') == {"SPRING", "DAMPER", "LIMIT", "CLAMPCTRL"}
+    assert skipped(joint='range="-1 1"') == {"SPRING", "DAMPER", "FRICTIONLOSS", "CLAMPCTRL"}
+    assert skipped(motor='ctrlrange="-1 1"') == {"SPRING", "DAMPER", "FRICTIONLOSS", "LIMIT"}
+    # gravity compensation is a passive force: springs and dampers stay on to keep it
+    assert skipped(body='gravcomp="1"') == {"FRICTIONLOSS", "LIMIT", "CLAMPCTRL"}
