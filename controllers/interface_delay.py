@@ -379,9 +379,18 @@ class InterfaceDelay(Controller):
 
     def _leds(self, holding: np.ndarray) -> np.ndarray:
         """(n, 3) ring colours: role and load, red while switching (LED_TABLE rows)."""
-        row = 2 * self.role.astype(int) + holding.astype(int)  # harvester, +carrying, storer, +carrying
-        row = np.where(self.state == SWITCHING, 4, row)
-        return LED_TABLE[row]
+        return _led_colours(self.role, np.asarray(holding, bool), self.state, LED_TABLE)
+
+
+@numba.njit(cache=True, nogil=True)
+def _led_colours(role, holding, state, table):
+    """(n, 3) rows of ``table``: harvester, harvester carrying, storer, storer carrying (2 role +
+    holding), or row 4 while switching."""
+    out = np.empty((len(role), 3))
+    for i in range(len(role)):
+        row = 4 if state[i] == SWITCHING else 2 * int(role[i]) + int(holding[i])
+        out[i] = table[row]
+    return out
 
 
 # --- the state machine, per robot (compiled) -----------------------------------------------------

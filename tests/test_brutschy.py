@@ -143,6 +143,17 @@ def _controller(n: int = 1, **params) -> InterfaceDelay:
     return InterfaceDelay(n, robot_type("sbot"), {"delay_init": [5.0, 5.0], **params}, np.random.default_rng(3))
 
 
+def test_rings_show_role_load_and_switching():
+    """Green harvester, yellow harvester carrying, blue storer, cyan storer carrying, red while
+    switching whatever it carries."""
+    ctrl = _controller(6)
+    ctrl.role[:] = [HARVEST, HARVEST, STORE, STORE, HARVEST, STORE]
+    ctrl.state[:] = [TO_SOURCE, TO_INTERFACE_H, TO_INTERFACE_S, TO_NEST, SWITCHING, SWITCHING]
+    leds = ctrl._leds(np.array([False, True, False, True, True, False]))
+    green, yellow, blue, cyan, red = (0, 1, 0), (1, 1, 0), (0, 0, 1), (0, 1, 1), (1, 0, 0)
+    np.testing.assert_array_equal(leds, [green, yellow, blue, cyan, red, red])
+
+
 def test_d_hat_is_updated_at_each_completed_subtask_by_hand():
     """Brutschy 2012, Sect. 3.2.2: d^ <- 0.2 d^ + 0.8 d when a subtask completes, d the interface
     delay just ended (control cycles x 0.2 s); the other subtask's d^ is left alone."""
