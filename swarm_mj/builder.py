@@ -11,8 +11,8 @@ nor the rendering shell those geoms leave empty. That is a third of a fast foot-
 the same trajectories bit for bit; the robots' collision hulls are in the visible geom group,
 so a viewer of the physics model (dm_control's) still shows them. ``scene_spec`` builds the
 same world whole (the same joints, in the same order, and the shells), for renders and MuJoCo's
-own rangefinders (``swarm_mj.scene``). The controllers and
-the scenario are the classes the configuration resolved when the file was read.
+own rangefinders (``swarm_mj.scene``). The controllers and the scenario are the classes the
+configuration resolved when the file was read.
 """
 
 from __future__ import annotations

@@ -5,10 +5,10 @@ rangefinder (``robots.robot_spec``): mj_step would place each of them every step
 which is about a third of a fast foot-bot step; nor the robots' rendering shells, bodies left
 empty without them. The ``Scene`` is the same world compiled with all of them
 (``builder.scene_spec``: the same joints in the same order, so the physics state carries over;
-body ids differ, so look bodies up by name), and
-``sync`` brings it to the world's present: the state (qpos), what the world shows (the robots'
-LED rings, the floor zones, the lights on or off), then kinematics. Renders, videos and MuJoCo's
-own rangefinders (``sensors.proximity_mujoco``) read the scene; nothing in the loop does.
+body ids differ, so look bodies up by name), and ``sync`` brings it to the world's present: the
+state (qpos), what the world shows (the robots' LED rings, the floor zones, the lights on or
+off), then kinematics. Renders, videos and MuJoCo's own rangefinders
+(``sensors.proximity_mujoco``) read the scene; nothing in the loop does.
 """
 
 from __future__ import annotations
