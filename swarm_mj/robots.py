@@ -129,7 +129,7 @@ def robot_spec(name: str, level: Level, physics_only: bool = False) -> mujoco.Mj
     """A fresh spec of robot ``name`` at fidelity ``level``, ready to attach to an arena; with
     ``physics_only``, without what only renders or cross-checks: geoms that collide with
     nothing, sites other than ``PHYSICS_SITES``, the MJCF sensors and the bodies they leave
-    empty (the rendering shell: mj_step would place it every step, 5-10 % of a fast step; the
+    empty (the rendering shell: mj_step would place it every step, 6-11 % of a fast step; the
     same joints, trajectories bit for bit; its collision hull in the visible group ``HULL_GROUP``).
 
     A copy of the spec built once per process (loading and stripping it took 7 ms a robot, a
