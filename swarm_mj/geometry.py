@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from functools import cached_property, lru_cache
+from functools import lru_cache
 
 import numba
 import numpy as np
@@ -61,6 +61,9 @@ class Shapes:
         seg_height: (S,) wall tops, m.
         bounds: (width, height) of the walled arena: points outside are inside a wall.
         boxes: (B, 4, 2) footprints of interior walls, corners in order.
+        walls: the kernels' wall arguments (``wall_arguments`` of the five fields above) when the
+            caller has them already: a world's walls do not move, so ``SensorLayer`` builds them
+            once instead of every tick; None: built from the fields on first use.
     """
 
     centres: np.ndarray
@@ -72,62 +75,60 @@ class Shapes:
     seg_height: np.ndarray
     bounds: tuple[float, float] = (np.inf, np.inf)
     boxes: np.ndarray = field(default_factory=lambda: np.zeros((0, 4, 2)))
+    walls: tuple | None = field(default=None, repr=False, compare=False)
+    # the circle arguments, built on first use (by hand, not functools.cached_property: a fresh
+    # Shapes every tick made its lock the larger part of building them)
+    _circles: tuple | None = field(default=None, init=False, repr=False, compare=False)
 
-    @cached_property
-    def _bounds(self) -> tuple[float, float]:
-        return float(self.bounds[0]), float(self.bounds[1])
-
-    @cached_property
-    def _boxes(self) -> np.ndarray:
-        return np.ascontiguousarray(self.boxes, float).reshape(-1, 4, 2)
-
-    @cached_property
+    @property
     def grid(self) -> ShapeGrid:
         """The circles binned into cells at least twice the largest radius wide; up to
         ``GRID_FROM`` circles, one unbounded cell (every query tests every circle once)."""
-        c = np.ascontiguousarray(self.centres, float).reshape(-1, 2)
-        if len(c) < GRID_FROM:
-            return _one_cell(len(c))
-        cell = max(MIN_CELL, 2.0 * float(self.radii.max()))
-        lo = c.min(axis=0) - 1e-6
-        span = c.max(axis=0) - lo
-        nx, ny = (int(v) for v in np.floor(span / cell) + 1)
-        start, items = _bin(c, lo, cell, nx, ny)
-        return ShapeGrid(lo, cell, nx, ny, start, items)
+        return ShapeGrid(*self.circle_args()[4:])
 
     def circle_args(self) -> tuple:
         """The circle arrays and their grid, in the order the kernels take them."""
-        return self._circle_args
+        if self._circles is None:
+            c = np.ascontiguousarray(self.centres, float).reshape(-1, 2)
+            self._circles = (
+                c,
+                np.ascontiguousarray(self.radii, float),
+                np.ascontiguousarray(self.heights, float),
+                np.ascontiguousarray(self.owner, np.int64),
+                *_grid_of(c, self.radii),
+            )
+        return self._circles
 
     def wall_args(self) -> tuple:
         """The wall arrays, in the order the kernels take them."""
-        return self._wall_args
+        if self.walls is None:
+            self.walls = wall_arguments(self.seg_a, self.seg_b, self.seg_height, self.bounds, self.boxes)
+        return self.walls
 
-    @cached_property
-    def _circle_args(self) -> tuple:
-        g = self.grid
-        return (
-            np.ascontiguousarray(self.centres, float).reshape(-1, 2),
-            np.ascontiguousarray(self.radii, float),
-            np.ascontiguousarray(self.heights, float),
-            np.ascontiguousarray(self.owner, np.int64),
-            g.lo,
-            g.cell,
-            g.nx,
-            g.ny,
-            g.start,
-            g.items,
-        )
 
-    @cached_property
-    def _wall_args(self) -> tuple:
-        return (
-            np.ascontiguousarray(self.seg_a, float).reshape(-1, 2),
-            np.ascontiguousarray(self.seg_b, float).reshape(-1, 2),
-            np.ascontiguousarray(self.seg_height, float),
-            *self._bounds,
-            self._boxes,
-        )
+def wall_arguments(seg_a, seg_b, seg_height, bounds, boxes) -> tuple:
+    """Walls (``Shapes``' fields of the same names) in the order and types the kernels take them."""
+    return (
+        np.ascontiguousarray(seg_a, float).reshape(-1, 2),
+        np.ascontiguousarray(seg_b, float).reshape(-1, 2),
+        np.ascontiguousarray(seg_height, float),
+        float(bounds[0]),
+        float(bounds[1]),
+        np.ascontiguousarray(boxes, float).reshape(-1, 4, 2),
+    )
+
+
+def _grid_of(c: np.ndarray, radii: np.ndarray) -> tuple:
+    """``ShapeGrid``'s fields for circles at ``c`` (K, 2) with ``radii``."""
+    if len(c) < GRID_FROM:
+        g = _one_cell(len(c))
+        return g.lo, g.cell, g.nx, g.ny, g.start, g.items
+    cell = max(MIN_CELL, 2.0 * float(np.max(radii)))
+    lo = c.min(axis=0) - 1e-6
+    span = c.max(axis=0) - lo
+    nx, ny = (int(v) for v in np.floor(span / cell) + 1)
+    start, items = _bin(c, lo, cell, nx, ny)
+    return lo, cell, nx, ny, start, items
 
 
 # --- kernels -----------------------------------------------------------------------------------

@@ -21,6 +21,7 @@ fidelity robots' small tilts are ignored.
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import mujoco
@@ -28,7 +29,7 @@ import numba
 import numpy as np
 
 from swarm_mj.control import SENSE_NAMES, Blobs, Observation, RobotType
-from swarm_mj.geometry import Shapes, cast_rings, light_readings, nearest_targets
+from swarm_mj.geometry import Shapes, cast_rings, light_readings, nearest_targets, wall_arguments
 
 if TYPE_CHECKING:
     from swarm_mj.bodies import Group
@@ -183,11 +184,22 @@ class GroupSenses:
         self._ir_xy = np.ascontiguousarray(rtype.ir_pos[:, :2])
         self._ir_dir = np.ascontiguousarray(rtype.ir_dir)
         self._ir_height = float(rtype.ir_pos[:, 2].mean())
+        self._buffers: dict[str, np.ndarray] = {}
 
-    def _draws(self, sense: str, shape) -> np.ndarray | None:
+    def _buffer(self, name: str, shape: tuple[int, ...]) -> np.ndarray:
+        """A scratch array of ``shape`` for draws that are used at once and never kept, from a
+        buffer per ``name`` reused each tick (drawing into it makes the numbers a fresh array
+        would get, at half the cost)."""
+        size = math.prod(shape)
+        buf = self._buffers.get(name)
+        if buf is None or len(buf) < size:
+            buf = self._buffers[name] = np.empty(size)
+        return buf[:size].reshape(shape)
+
+    def _draws(self, sense: str, shape: tuple[int, ...]) -> np.ndarray | None:
         """The uniform [0, 1) doubles of one sense's relative noise (``_noisy`` makes U(-a, a) of
         them, as ``Generator.uniform`` would); None without noise."""
-        return self.rng.random(shape) if self.noise[sense] > 0 else None
+        return self.rng.random(out=self._buffer(sense, shape)) if self.noise[sense] > 0 else None
 
     def _unread(self, sense: str, shape: tuple[int, int]) -> np.ndarray:
         """A sense the controller does not read: nan, and its noise stream moved on as its draws
@@ -257,8 +269,8 @@ class GroupSenses:
         valid = idx >= 0
         seen = int(np.count_nonzero(valid))  # the draws, in the order made: row by row, nearest first
         sd = self.noise["camera_distance_sd"]
-        z = self.rng.standard_normal(seen) if sd > 0 else None
-        _blob_noise(dist, idx, z, sd, self._draws("camera_distance", seen), self.noise["camera_distance"])
+        z = self.rng.standard_normal(out=self._buffer("camera_distance_sd", (seen,))) if sd > 0 else None
+        _blob_noise(dist, idx, z, sd, self._draws("camera_distance", (seen,)), self.noise["camera_distance"])
         if not read:  # cast only for its noise draws, whose number is the blobs seen
             return _no_blobs(n, k)
         colour = _blob_colour(idx, np.ascontiguousarray(target_colour, float))
@@ -294,6 +306,7 @@ class SensorLayer:
         self.robot_radius, self.robot_height, self.led_height = robot_radius, robot_height, led_height
         self.object_radius, self.object_height, self.object_colour = object_radius, object_height, object_colour
         self._radii = np.concatenate([robot_radius, object_radius]).astype(float)  # robots', then objects'
+        self._walls = wall_arguments(*self.walls, self.bounds, self.wall_boxes)  # the kernels' walls, built once
 
     def shapes(self, poses: np.ndarray, objects: np.ndarray, holder: np.ndarray) -> Shapes:
         """What senses are cast against: robots at ``poses`` (N, 3), objects at (M, 3) (an object
@@ -309,6 +322,7 @@ class SensorLayer:
             seg_height=self.walls[2],
             bounds=self.bounds,
             boxes=self.wall_boxes,
+            walls=self._walls,
         )
 
     def camera_targets(
